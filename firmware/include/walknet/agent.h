@@ -1,0 +1,47 @@
+/*
+ * walknet/agent.h - one leg agent: the whole controller of one leg (Figs 4a, 5).
+ *
+ * One tick, as data: joint sensors -> direct kinematics (Fig 4b) -> foot position;
+ * neighbour table -> coordination (rules 1-4) -> PEP, AEP; foot position and
+ * thresholds -> PEP/AEP sensory units -> state net (Fig 3) -> low-pass -> leg
+ * movement (velocity x, height z, return stroke to ground contact) -> tarsus target
+ * -> MMC inverse kinematics -> joint targets. All state lives in wn_agent_t: no heap,
+ * no globals but constant tables, and wn_agent_step() depends on nothing else.
+ */
+#ifndef WALKNET_AGENT_H
+#define WALKNET_AGENT_H
+
+#include "walknet/config.h"
+#include "walknet/coordination.h"
+#include "walknet/kinematics.h"
+#include "walknet/leg_movement.h"
+#include "walknet/state_net.h"
+#include "walknet/types.h"
+
+typedef struct {
+    wn_config_t cfg;
+    wn_state_net_t net;
+    wn_coordination_t coord;
+    wn_leg_movement_t move;
+    wn_mmc_t mmc;
+    wn_vec2_t foot;              /* measured tarsus position of this tick */
+    uint8_t ground_contact;
+    uint8_t started;             /* the first step initialises from the sensors */
+    wn_ms_t touchdown_ms;        /* time of the last start of stance */
+    uint32_t steps;              /* completed return strokes */
+} wn_agent_t;
+
+typedef struct {
+    wn_q16_t joint_target[WN_JOINTS]; /* rad */
+    wn_leg_state_t own;               /* to broadcast (LEG_STATE) */
+    wn_q16_t aep_x;                   /* current AEP, m (diagnostics) */
+    wn_vec2_t foot_target;            /* tarsus target of this tick, m */
+    uint8_t mmc_iterations;           /* used this tick */
+} wn_agent_output_t;
+
+void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg);
+void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
+                   const wn_body_command_t *cmd, const wn_neighbour_table_t *nb,
+                   wn_agent_output_t *out);
+
+#endif

@@ -1,0 +1,37 @@
+/*
+ * walknet/coordination.h - coordination mechanisms 1-4 (section 2, Fig 5).
+ *
+ * The receiver computes every influence from the senders' broadcast states
+ * (the neighbour table) and its own weights:
+ *   1 rostrally directed inhibition while the caudal leg is in return stroke -> PEP back
+ *   2 rostrally directed excitation when the caudal leg starts its power stroke
+ *     (band-pass of its gated position, Fig 6, rectified) -> PEP forward; also contralateral
+ *   3 caudally directed influence from the position of the rostral leg in its power
+ *     stroke (NL characteristic, logarithmic in v) -> PEP forward; also contralateral
+ *     (linear in v)
+ *   4 caudally directed targeting: the AEP follows the rostral leg's position (LC,
+ *     linear in v), clipped in the positive range
+ * PEP = default + influences 1-3, clipped; AEP = default + influence 4. Metres, Q16.
+ */
+#ifndef WALKNET_COORDINATION_H
+#define WALKNET_COORDINATION_H
+
+#include "walknet/fixed.h"
+#include "walknet/config.h"
+#include "walknet/filters.h"
+#include "walknet/types.h"
+
+typedef struct {
+    wn_bandpass_t bp_caudal;  /* rule 2 from the ipsilateral caudal leg */
+    wn_bandpass_t bp_contra;  /* rule 2 from the contralateral leg */
+    wn_q16_t shift[4];        /* the last influences 1..4 (index 0..3), m, for diagnostics */
+    wn_q16_t pep_x;           /* resulting thresholds, m */
+    wn_q16_t aep_x;
+} wn_coordination_t;
+
+void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg);
+/* One tick: update the thresholds from the neighbour table and the speed command v. */
+void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
+                          const wn_neighbour_table_t *nb, wn_q16_t v);
+
+#endif
