@@ -1,0 +1,118 @@
+"""walknet-sim: run, analyse and sniff the six-legged walker.
+
+    walknet-sim run [--speed V] [--duration S] [--terrain KIND] [--terrain-seed N]
+                    [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR] [--no-video]
+    walknet-sim analyze DIR
+    walknet-sim sniff [--log FILE | --interface NAME --channel CH] [--count N]
+
+Flags override the scenario file, which overrides the defaults (scenario.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import scenario as scenario_mod
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="walknet-sim", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="simulate a walk and write a run directory")
+    run.add_argument("--scenario", type=Path, help="TOML scenario file (see docs/simulator.md)")
+    run.add_argument("--speed", type=float, help="central velocity command v, m/s")
+    run.add_argument("--duration", type=float, help="simulated time, s")
+    run.add_argument("--terrain", choices=scenario_mod.TERRAIN_KINDS, help="terrain of every track")
+    run.add_argument("--terrain-seed", type=int, help="seed of the irregular terrain")
+    run.add_argument("--start", choices=scenario_mod.START_MODES, help="start positions of the legs")
+    run.add_argument("--start-seed", type=int, help="seed of the random start")
+    run.add_argument("--out", type=Path, default=Path("out/run"), help="run directory (default out/run)")
+    run.add_argument("--no-video", action="store_true", help="skip walk.gif")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim)")
+
+    an = sub.add_parser("analyze", help="recompute the metrics of a run from can.log alone")
+    an.add_argument("run_dir", type=Path)
+
+    sn = sub.add_parser("sniff", help="decode frames with the DBC from a bus or a log file")
+    src = sn.add_mutually_exclusive_group()
+    src.add_argument("--log", type=Path, help="a candump -L, .asc or .blf log file")
+    src.add_argument("--interface", help="python-can interface to listen on (e.g. socketcan, virtual)")
+    sn.add_argument("--channel", default="walknet", help="bus channel (default walknet)")
+    sn.add_argument("--count", type=int, default=0, help="stop after N frames (0 = never)")
+    sn.add_argument("--timeout", type=float, default=0.0, help="stop after S s without a frame (0 = never)")
+    return p
+
+
+def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
+    data: dict = {}
+    if args.scenario is not None:
+        sc = scenario_mod.load(args.scenario)
+        data = sc.to_dict()
+    overrides = {
+        ("speed_mps",): args.speed,
+        ("duration_s",): args.duration,
+        ("terrain", "kind"): args.terrain,
+        ("terrain", "seed"): args.terrain_seed,
+        ("start", "mode"): args.start,
+        ("start", "seed"): args.start_seed,
+        ("bus", "interface"): args.bus_interface,
+    }
+    for path, value in overrides.items():
+        if value is None:
+            continue
+        d = data
+        for key in path[:-1]:
+            d = d.setdefault(key, {})
+        d[path[-1]] = value
+    if args.no_video:
+        data.setdefault("output", {})["video"] = False
+    return scenario_mod.from_dict(data)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .simulation import run_scenario
+
+    sc = _scenario_from_args(args)
+    summary = run_scenario(sc, args.out, progress=not args.no_progress)
+    print(json.dumps(summary, indent=2, sort_keys=True))
+    print(f"\nrun directory: {args.out}")
+    for name in ("gait.png", "positions.png", "frames.png", "walk.gif"):
+        if (args.out / name).exists():
+            print(f"  {args.out / name}")
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .simulation import analyze_run
+
+    report = analyze_run(args.run_dir)
+    print(json.dumps(report, indent=2, sort_keys=True))
+    return 0 if report.get("agree", False) else 1
+
+
+def cmd_sniff(args: argparse.Namespace) -> int:
+    from .sniff import sniff
+
+    return sniff(log=args.log, interface=args.interface, channel=args.channel, count=args.count,
+                 timeout=args.timeout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": cmd_run, "analyze": cmd_analyze, "sniff": cmd_sniff}[args.command](args)
+    except scenario_mod.ScenarioError as e:
+        print(f"walknet-sim: {e}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as e:
+        print(f"walknet-sim: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,211 @@
+"""Scenario files: everything a run needs that is not a command-line flag.
+
+A scenario is a TOML file (or a dict) with these tables; every key is optional and
+falls back to the default below. Unknown keys and wrong types are refused with the
+offending key named (ScenarioError), so a typo never silently runs the default.
+
+    speed_mps = 0.12          # central velocity command v, m/s
+    duration_s = 20.0         # simulated time, s
+    [terrain]
+    kind = "flat"             # flat | irregular | obstacle | step
+    seed = 1                  # irregular: bump placement
+    amplitude_m = 0.01        # irregular: largest bump height, m
+    height_m = 0.03           # obstacle / step height, m
+    x_m = 0.5                 # obstacle / step start, world x, m
+    length_m = 0.15           # obstacle length along x, m
+    side = "both"             # left | right | both: which tracks carry the feature
+    [start]
+    mode = "default"          # default | same-x | random
+    seed = 1                  # random: start positions
+    [physics]
+    hz = 1000                 # physics steps per second
+    substeps = 4              # Box2D sub-steps per physics step
+    [bus]
+    interface = "virtual"     # any python-can interface
+    channel = "walknet"       # channel name
+    [[perturbation]]          # hold one leg's joints (its servos ignore the controller)
+    leg = "R2"
+    t_s = 6.0
+    duration_s = 0.4
+    [output]
+    video = true
+    frames_window_s = [4.0, 7.0]   # time window of frames.png
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
+TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
+START_MODES = ("default", "same-x", "random")
+SIDES = ("left", "right", "both")
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run; the message names the offending key."""
+
+
+@dataclass
+class Terrain:
+    kind: str = "flat"
+    seed: int = 1
+    amplitude_m: float = 0.01
+    height_m: float = 0.03
+    x_m: float = 0.5
+    length_m: float = 0.15
+    side: str = "both"
+
+
+@dataclass
+class Start:
+    mode: str = "default"
+    seed: int = 1
+
+
+@dataclass
+class Physics:
+    hz: int = 1000
+    substeps: int = 4
+
+
+@dataclass
+class Bus:
+    interface: str = "virtual"
+    channel: str = "walknet"
+
+
+@dataclass
+class Perturbation:
+    leg: str = "R2"
+    t_s: float = 0.0
+    duration_s: float = 0.3
+
+
+@dataclass
+class Output:
+    video: bool = True
+    frames_window_s: list[float] = field(default_factory=lambda: [0.0, 0.0])
+
+
+@dataclass
+class Scenario:
+    speed_mps: float = 0.12
+    duration_s: float = 20.0
+    terrain: Terrain = field(default_factory=Terrain)
+    start: Start = field(default_factory=Start)
+    physics: Physics = field(default_factory=Physics)
+    bus: Bus = field(default_factory=Bus)
+    perturbation: list[Perturbation] = field(default_factory=list)
+    output: Output = field(default_factory=Output)
+
+    def to_dict(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+_TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "bus": Bus, "output": Output}
+
+
+def _check_type(key: str, value: Any, expected: Any) -> Any:
+    """Coerce ints to floats where a float is wanted; refuse everything else that does not fit."""
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"scenario key '{key}': expected a number, got {value!r}")
+        return float(value)
+    if expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"scenario key '{key}': expected an integer, got {value!r}")
+        return value
+    if expected is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"scenario key '{key}': expected true or false, got {value!r}")
+        return value
+    if expected is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"scenario key '{key}': expected a string, got {value!r}")
+        return value
+    if expected == list[float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise ScenarioError(f"scenario key '{key}': expected a list of two numbers, got {value!r}")
+        return [_check_type(f"{key}[{i}]", v, float) for i, v in enumerate(value)]
+    raise AssertionError(f"unhandled type for {key}")
+
+
+def _fill(obj: Any, data: dict[str, Any], prefix: str) -> None:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario key '{prefix.rstrip('.')}': expected a table")
+    fields = obj.__dataclass_fields__
+    for key, value in data.items():
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            raise ScenarioError(f"unknown scenario key '{prefix}{key}' (known here: {known})")
+        ftype = fields[key].type
+        ftype = {"float": float, "int": int, "str": str, "bool": bool, "list[float]": list[float]}.get(ftype, ftype)
+        setattr(obj, key, _check_type(prefix + key, value, ftype))
+
+
+def from_dict(data: dict[str, Any]) -> Scenario:
+    """Build and validate a Scenario from a dict (as parsed from TOML)."""
+    data = copy.deepcopy(data)
+    sc = Scenario()
+    for key, value in data.items():
+        if key in _TABLES:
+            _fill(getattr(sc, key), value, key + ".")
+        elif key == "perturbation":
+            if not isinstance(value, list):
+                raise ScenarioError("scenario key 'perturbation': expected an array of tables ([[perturbation]])")
+            for i, item in enumerate(value):
+                p = Perturbation()
+                _fill(p, item, f"perturbation[{i}].")
+                sc.perturbation.append(p)
+        elif key in ("speed_mps", "duration_s"):
+            setattr(sc, key, _check_type(key, value, float))
+        else:
+            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", *_TABLES]))
+            raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
+    validate(sc)
+    return sc
+
+
+def load(path: str | Path) -> Scenario:
+    """Read a TOML scenario file; a syntax error or a bad key raises ScenarioError."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"scenario file {path}: {e}") from None
+    return from_dict(data)
+
+
+def validate(sc: Scenario) -> None:
+    """Refuse values that cannot be simulated, naming the key."""
+    if not sc.speed_mps >= 0.0:
+        raise ScenarioError(f"scenario key 'speed_mps': must be >= 0, got {sc.speed_mps}")
+    if not sc.duration_s > 0.0:
+        raise ScenarioError(f"scenario key 'duration_s': must be > 0, got {sc.duration_s}")
+    if sc.terrain.kind not in TERRAIN_KINDS:
+        raise ScenarioError(f"scenario key 'terrain.kind': one of {', '.join(TERRAIN_KINDS)}, got {sc.terrain.kind!r}")
+    if sc.terrain.side not in SIDES:
+        raise ScenarioError(f"scenario key 'terrain.side': one of {', '.join(SIDES)}, got {sc.terrain.side!r}")
+    for key in ("amplitude_m", "height_m", "length_m"):
+        if getattr(sc.terrain, key) < 0.0:
+            raise ScenarioError(f"scenario key 'terrain.{key}': must be >= 0")
+    if sc.start.mode not in START_MODES:
+        raise ScenarioError(f"scenario key 'start.mode': one of {', '.join(START_MODES)}, got {sc.start.mode!r}")
+    if not 100 <= sc.physics.hz <= 10000 or sc.physics.hz % 100:
+        raise ScenarioError("scenario key 'physics.hz': a multiple of 100 from 100 to 10000 (the control rate is 100 Hz)")
+    if not 1 <= sc.physics.substeps <= 16:
+        raise ScenarioError("scenario key 'physics.substeps': from 1 to 16")
+    for i, p in enumerate(sc.perturbation):
+        if p.leg not in LEGS:
+            raise ScenarioError(f"scenario key 'perturbation[{i}].leg': one of {', '.join(LEGS)}, got {p.leg!r}")
+        if p.duration_s <= 0.0 or p.t_s < 0.0:
+            raise ScenarioError(f"scenario key 'perturbation[{i}]': t_s >= 0 and duration_s > 0")
