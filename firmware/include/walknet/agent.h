@@ -29,6 +29,8 @@ typedef struct {
     uint8_t started;             /* the first step initialises from the sensors */
     wn_ms_t touchdown_ms;        /* time of the last start of stance */
     uint32_t steps;              /* completed return strokes */
+    wn_ms_t liftoff_ms;          /* time of the last start of the return stroke */
+    wn_q16_t joint_target[WN_JOINTS]; /* last joint targets, rad */
 } wn_agent_t;
 
 typedef struct {
@@ -39,7 +41,14 @@ typedef struct {
     uint8_t mmc_iterations;           /* used this tick */
 } wn_agent_output_t;
 
+/* Copy the config and clear the state; the first wn_agent_step() starts from the
+ * sensors (on the ground: power stroke; in the air: return stroke). */
 void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg);
+/*
+ * One control tick at time now (ms). cmd->walk == 0: no new return stroke starts, a
+ * return stroke in progress finishes, then the leg holds (v = 0). nb: the neighbours'
+ * last broadcast states (own entry ignored; valid == 0 means no influence).
+ */
 void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
                    const wn_body_command_t *cmd, const wn_neighbour_table_t *nb,
                    wn_agent_output_t *out);

@@ -42,6 +42,7 @@ typedef struct {
     wn_q16_t ground_search;   /* how far below stance level a swing may search for ground, m */
     wn_q16_t lowpass_tau_ms;  /* low-pass of the state output before it becomes a velocity, ms (Q16) */
     uint16_t control_period_ms; /* dt of one step, integer ms */
+    uint16_t min_swing_ms;    /* a return stroke lasts at least this long (no end at lift-off), ms */
 } wn_movement_params_t;
 
 /* Coordination mechanisms 1-4 (section 2, Fig 5, Fig 6). Shifts in m unless stated. */
@@ -58,11 +59,13 @@ typedef struct {
     wn_q16_t r3_contra_start;  /* fraction of the contralateral stance travel where it starts */
     wn_q16_t r3_contra_v;      /* linear dependence of the contralateral rule 3 on v, 1/(m/s) */
     wn_q16_t r4_gain;          /* AEP follows the rostral foot: gain on its offset, 1 */
-    wn_q16_t r4_v;             /* linear dependence of the AEP on v (LC of Fig 5), s */
+    wn_q16_t r4_v;             /* the rule 4 gain grows linearly with v (LC of Fig 5), s/m */
     wn_q16_t r4_max;           /* clip of the positive AEP shift, m */
     wn_q16_t v_ref;            /* reference speed of the logarithmic characteristic, m/s */
     wn_q16_t pep_min_x;        /* PEP clip: most posterior threshold, m */
     wn_q16_t min_step;         /* PEP clip: PEP <= AEP - min_step, m */
+    wn_q16_t r3_width;         /* width of the NL ramp of rule 3, fraction of the stance travel */
+    wn_q16_t v_min_log;        /* v is floored here before the logarithm of rule 3, m/s */
 } wn_coordination_params_t;
 
 typedef struct {
@@ -72,8 +75,14 @@ typedef struct {
     wn_movement_params_t movement;
     wn_coordination_params_t coordination;
     uint8_t mmc_iterations;    /* bounded MMC iteration count per tick */
+    wn_q16_t mmc_tol;          /* MMC stops early below this residual, m */
     uint16_t stale_after_ms;   /* a neighbour not heard for this long is stale (node layer) */
 } wn_config_t;
+
+/* The speed commands v that the defaults support (measured on the ideal kinematic
+ * plant, tests/firmware/test_walk_kinematic.c, docs/parts/agent.md), m/s, Q16. */
+#define WN_SPEED_MIN WN_Q16_MILLI(30)
+#define WN_SPEED_MAX WN_Q16_MILLI(250)
 
 /* Fill cfg with the documented defaults for the given leg. */
 void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg);

@@ -23,4 +23,15 @@ typedef struct {
 
 void wn_leg_movement_init(wn_leg_movement_t *m, wn_vec2_t foot, int in_return_stroke);
 
+/*
+ * One tick. foot: measured tarsus (m); return_stroke: the state after this tick's
+ * state-net step; transition: the state changed this tick (re-anchor the integrator
+ * to the measured foot); rs, ps: the state outputs mapped to 0..1 (Q16); v: the
+ * power-stroke gain (the speed command, 0 = hold), m/s; aep_x: the current AEP, m.
+ * Returns the tarsus target (m, relative to the hip).
+ */
+wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t *p,
+                               wn_vec2_t foot, int return_stroke, int transition,
+                               wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x);
+
 #endif

@@ -1,0 +1,119 @@
+/*
+ * config.c - the documented robot-scale defaults of one leg agent (wn_config_default)
+ * and the neighbour relations of the coordination network (paper Fig 5).
+ *
+ * Units: metres, radians, m/s, ms; every number is Q16 (fixed.h) written as integer
+ * milli-units, so no floating-point literal appears. L = aep_x - pep_x = 0.080 m is the
+ * default step length; the coordination weights of
+ * ../shared/reference/walknet-parameters.md are fractions of L and were scaled by it,
+ * then tuned on tests/firmware/test_walk_kinematic.c (docs/parts/agent.md lists the
+ * values and why). host_sim/walknet_sim/reference/agent.py holds the same numbers;
+ * tests/firmware/test_agent.c checks that they agree.
+ */
+#include "walknet/config.h"
+
+#include <stddef.h>
+
+static const char *const leg_names[WN_LEG_COUNT] = {"L1", "L2", "L3", "R1", "R2", "R3"};
+
+/* Hip x of front, middle, hind legs in the body frame, m. */
+static const int32_t hip_x_milli[3] = {150, 0, -150};
+
+void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
+{
+    const int seg = (int)leg % 3; /* 0 front, 1 middle, 2 hind */
+    const int right = (int)leg >= 3;
+    wn_leg_geometry_t *g = &cfg->geometry;
+    wn_movement_params_t *m = &cfg->movement;
+    wn_coordination_params_t *c = &cfg->coordination;
+
+    cfg->leg = leg;
+    cfg->state_net = WN_STATE_NET_EXCITATORY;
+
+    g->hip_x = WN_Q16_MILLI(hip_x_milli[seg]);
+    g->hip_z = 0;
+    g->seg_len[0] = WN_Q16_MILLI(40);
+    g->seg_len[1] = WN_Q16_MILLI(80);
+    g->seg_len[2] = WN_Q16_MILLI(100);
+    g->joint_min[0] = WN_Q16_MILLI(-2600);
+    g->joint_max[0] = WN_Q16_MILLI(-500);
+    g->joint_min[1] = WN_Q16_MILLI(0);
+    g->joint_max[1] = WN_Q16_MILLI(2800);
+    g->joint_min[2] = WN_Q16_MILLI(-2900);
+    g->joint_max[2] = WN_Q16_MILLI(-500);
+    /* Foot at (0, -0.110): mid-stroke at stance height. */
+    g->q_rest[0] = WN_Q16_MILLI(-1571);
+    g->q_rest[1] = WN_Q16_MILLI(1454);
+    g->q_rest[2] = WN_Q16_MILLI(-2373);
+
+    m->stance_height = WN_Q16_MILLI(110);
+    /* Right legs 1 mm more anterior: the one deliberate left/right asymmetry. A
+     * same-x start (Fig 7b) is otherwise exactly symmetric and, with every leg seeing
+     * the previous tick's states, would stay symmetric for ever. */
+    m->pep_x = WN_Q16_MILLI(right ? -39 : -40);
+    m->aep_x = WN_Q16_MILLI(40);
+    m->swing_height = WN_Q16_MILLI(40);
+    m->swing_speed = WN_Q16_MILLI(350);
+    m->height_gain = WN_Q16_INT(30);
+    m->ground_search = WN_Q16_MILLI(20);
+    m->lowpass_tau_ms = WN_Q16_INT(30);
+    m->control_period_ms = 10;
+    m->min_swing_ms = 100;
+
+    c->r1_ipsi = WN_Q16_MILLI(-60);        /* -0.75 L */
+    c->r2_ipsi = WN_Q16_MILLI(500);
+    c->r2_contra = WN_Q16_MILLI(250);
+    c->bp_tau_low_ms = WN_Q16_INT(40);
+    c->bp_tau_high_ms = WN_Q16_INT(120);
+    c->r3_ipsi = WN_Q16_MILLI(30);          /* 0.375 L */
+    c->r3_ipsi_start = WN_Q16_MILLI(500);
+    c->r3_ipsi_log_v = WN_Q16_MILLI(250);
+    /* No contralateral rule 3 between the middle legs (as in every public variant). */
+    c->r3_contra = (seg == 1) ? 0 : WN_Q16_MILLI(30);
+    c->r3_contra_start = WN_Q16_MILLI(500);
+    c->r3_contra_v = WN_Q16_INT(2);
+    c->r4_gain = WN_Q16_MILLI(125);
+    c->r4_v = WN_Q16_MILLI(500);           /* gain + 0.5 per m/s: 0.25 at 0.25 m/s */
+    c->r4_max = WN_Q16_MILLI(10);
+    c->v_ref = WN_Q16_MILLI(100);
+    c->pep_min_x = WN_Q16_MILLI(-60);
+    c->min_step = WN_Q16_MILLI(20);         /* L / 4 */
+    c->r3_width = WN_Q16_MILLI(250);
+    c->v_min_log = WN_Q16_MILLI(10);
+
+    cfg->mmc_iterations = 8;
+    cfg->mmc_tol = (wn_q16_t)13;            /* 0.2 mm = 13 LSB */
+    cfg->stale_after_ms = 50;
+}
+
+wn_leg_id_t wn_leg_rostral(wn_leg_id_t leg)
+{
+    if ((int)leg >= WN_LEG_COUNT || (int)leg % 3 == 0) {
+        return WN_LEG_COUNT;
+    }
+    return (wn_leg_id_t)((int)leg - 1);
+}
+
+wn_leg_id_t wn_leg_caudal(wn_leg_id_t leg)
+{
+    if ((int)leg >= WN_LEG_COUNT || (int)leg % 3 == 2) {
+        return WN_LEG_COUNT;
+    }
+    return (wn_leg_id_t)((int)leg + 1);
+}
+
+wn_leg_id_t wn_leg_contralateral(wn_leg_id_t leg)
+{
+    if ((int)leg >= WN_LEG_COUNT) {
+        return WN_LEG_COUNT;
+    }
+    return (wn_leg_id_t)(((int)leg + 3) % WN_LEG_COUNT);
+}
+
+const char *wn_leg_name(wn_leg_id_t leg)
+{
+    if ((unsigned)leg >= (unsigned)WN_LEG_COUNT) {
+        return "??";
+    }
+    return leg_names[leg];
+}

@@ -1,0 +1,151 @@
+/*
+ * coordination.c - coordination mechanisms 1-4 (paper section 2, Fig 5; band-pass Fig 6).
+ *
+ * Receiver side: every influence is a function of the SENDER's broadcast state
+ * (wn_leg_state_t in the neighbour table) and the receiver's own weights; an invalid
+ * entry (never heard, stale) has no influence. The sender's default PEP/AEP are the
+ * common robot configuration, so the receiver uses its own defaults for them.
+ *   1 ipsi, caudal sender:  while it swings / has no GC, PEP += r1_ipsi (< 0: back)
+ *   2 ipsi caudal + contra: band-pass of GC * (foot_x - pep0), rectified, gated by GC,
+ *                           times r2 -> PEP forward shortly after the sender's touchdown
+ *   3 ipsi rostral + contra: zero while the sender is lifted; in its power stroke a ramp
+ *                           (the NL characteristic) of its stance fraction
+ *                           f = (aep0 - foot_x) / L, from threshold th over r3_width,
+ *                           clipped to [0, r3]. ipsi: th = start - log_v * log2(v/v_ref);
+ *                           contra: th = start - r3_contra_v * v (linear in v)
+ *   4 ipsi rostral:         AEP += min((r4_gain + r4_v * v) * (foot_x - mid), r4_max),
+ *                           zero while the sender is lifted (clipped in the positive
+ *                           range only, as the paper says)
+ * PEP = clamp(pep0 + s1 + s2 + s3, pep_min_x, AEP - min_step); AEP = aep0 + s4.
+ * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
+ */
+#include "walknet/coordination.h"
+
+static int sender_in_stance(const wn_leg_state_t *s)
+{
+    return !s->swing && s->ground_contact;
+}
+
+static const wn_leg_state_t *entry(const wn_neighbour_table_t *nb, wn_leg_id_t id)
+{
+    if (id >= WN_LEG_COUNT || !nb->leg[id].valid) {
+        return 0;
+    }
+    return &nb->leg[id].state;
+}
+
+/* Rule 2 input: the sender's position against its default PEP, gated by its GC. */
+static wn_q16_t rule2_input(const wn_config_t *cfg, const wn_leg_state_t *s)
+{
+    if (s == 0 || !s->ground_contact) {
+        return 0;
+    }
+    return wn_sub(s->foot_x, cfg->movement.pep_x);
+}
+
+static wn_q16_t rule2_output(wn_q16_t w, const wn_leg_state_t *s, wn_q16_t bp)
+{
+    if (s == 0 || !s->ground_contact) {
+        return 0;
+    }
+    return wn_mul(w, wn_max(bp, 0));
+}
+
+/* NL characteristic: ramp of the stance fraction from the threshold over r3_width,
+ * clipped to [0, 1], times the largest shift. */
+static wn_q16_t ramp(const wn_config_t *cfg, wn_q16_t gain, wn_q16_t foot_x, wn_q16_t th)
+{
+    const wn_movement_params_t *m = &cfg->movement;
+    wn_q16_t frac = wn_div(wn_sub(m->aep_x, foot_x), wn_sub(m->aep_x, m->pep_x));
+    wn_q16_t r = wn_div(wn_sub(frac, th), cfg->coordination.r3_width);
+    return wn_mul(gain, wn_clamp(r, 0, WN_Q16_ONE));
+}
+
+static wn_q16_t rule3_ipsi(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
+{
+    const wn_coordination_params_t *c = &cfg->coordination;
+    wn_q16_t th;
+    if (!sender_in_stance(s)) {
+        return 0;
+    }
+    th = wn_sub(c->r3_ipsi_start,
+                wn_mul(c->r3_ipsi_log_v, wn_log2(wn_div(wn_max(v, c->v_min_log), c->v_ref))));
+    return ramp(cfg, c->r3_ipsi, s->foot_x, th);
+}
+
+static wn_q16_t rule3_contra(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
+{
+    const wn_coordination_params_t *c = &cfg->coordination;
+    wn_q16_t th;
+    if (c->r3_contra == 0 || !sender_in_stance(s)) {
+        return 0;
+    }
+    th = wn_sub(c->r3_contra_start, wn_mul(c->r3_contra_v, v));
+    return ramp(cfg, c->r3_contra, s->foot_x, th);
+}
+
+static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
+{
+    const wn_coordination_params_t *c = &cfg->coordination;
+    const wn_movement_params_t *m = &cfg->movement;
+    wn_q16_t mid, off;
+    if (!sender_in_stance(s)) {
+        return 0;
+    }
+    /* mid-stroke = (aep + pep) / 2, rounded like the float model's 0.5 * (a + b) */
+    mid = wn_mul(wn_add(m->aep_x, m->pep_x), WN_Q16_HALF);
+    off = wn_mul(wn_add(c->r4_gain, wn_mul(c->r4_v, v)), wn_sub(s->foot_x, mid));
+    return wn_min(off, c->r4_max);
+}
+
+void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
+{
+    int i;
+    wn_bandpass_init(&c->bp_caudal);
+    wn_bandpass_init(&c->bp_contra);
+    for (i = 0; i < 4; i++) {
+        c->shift[i] = 0;
+    }
+    c->pep_x = cfg->movement.pep_x;
+    c->aep_x = cfg->movement.aep_x;
+}
+
+void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
+                          const wn_neighbour_table_t *nb, wn_q16_t v)
+{
+    const wn_coordination_params_t *p = &cfg->coordination;
+    const uint16_t dt = cfg->movement.control_period_ms;
+    const wn_leg_state_t *cau = entry(nb, wn_leg_caudal(cfg->leg));
+    const wn_leg_state_t *ros = entry(nb, wn_leg_rostral(cfg->leg));
+    const wn_leg_state_t *con = entry(nb, wn_leg_contralateral(cfg->leg));
+    wn_q16_t s[4] = {0, 0, 0, 0};
+    wn_q16_t bp_cau, bp_con, pep;
+    int i;
+
+    /* The band-pass nets run every tick so that their state stays continuous; an
+     * absent sender feeds 0 (no ground contact, no influence). */
+    bp_cau = wn_bandpass_step(&c->bp_caudal, rule2_input(cfg, cau), p->bp_tau_low_ms,
+                              p->bp_tau_high_ms, dt);
+    bp_con = wn_bandpass_step(&c->bp_contra, rule2_input(cfg, con), p->bp_tau_low_ms,
+                              p->bp_tau_high_ms, dt);
+    if (cau != 0) {
+        if (cau->swing || !cau->ground_contact) {
+            s[0] = p->r1_ipsi;
+        }
+        s[1] = wn_add(s[1], rule2_output(p->r2_ipsi, cau, bp_cau));
+    }
+    if (con != 0) {
+        s[1] = wn_add(s[1], rule2_output(p->r2_contra, con, bp_con));
+        s[2] = wn_add(s[2], rule3_contra(cfg, v, con));
+    }
+    if (ros != 0) {
+        s[2] = wn_add(s[2], rule3_ipsi(cfg, v, ros));
+        s[3] = rule4(cfg, v, ros);
+    }
+    for (i = 0; i < 4; i++) {
+        c->shift[i] = s[i];
+    }
+    c->aep_x = wn_add(cfg->movement.aep_x, s[3]);
+    pep = wn_add(wn_add(wn_add(cfg->movement.pep_x, s[0]), s[1]), s[2]);
+    c->pep_x = wn_min(wn_max(pep, p->pep_min_x), wn_sub(c->aep_x, p->min_step));
+}

@@ -1,0 +1,103 @@
+/*
+ * leg_agent.c - one leg agent: the whole controller of one leg (paper Figs 4a, 5).
+ *
+ * One tick: joint sensors -> direct kinematics (Fig 4b) -> measured foot; neighbour
+ * table -> coordination 1-4 -> PEP, AEP; sensory units -> state net (Fig 3) -> leg
+ * movement (low-pass, velocity / height control, Fig 2 integrator) -> MMC inverse
+ * kinematics (warm start, bounded iterations) -> joint targets; own state to broadcast.
+ *
+ * Sensory units (why the gating): the PEP unit fires only in power stroke and the AEP
+ * unit only in return stroke, so a sensor held on does not push the net back.
+ *   PEP unit = power stroke && walk && foot_x <= PEP
+ *   AEP unit = return stroke && ground contact && (lowering || foot_x >= AEP)
+ *              && time in return stroke >= min_swing_ms
+ * Ground contact ends the return stroke, but only once the leg is over the AEP (or
+ * lowering) and has swung for min_swing_ms: a foot still touching at lift-off must not
+ * end the swing it just started. Units: m, rad, m/s, ms; Q16.
+ */
+#include "walknet/agent.h"
+
+#include <string.h>
+
+void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg)
+{
+    memset(a, 0, sizeof(*a));
+    a->cfg = *cfg;
+    wn_coordination_init(&a->coord, &a->cfg);
+}
+
+/* First tick: the state follows what the leg senses, the integrator and the MMC net
+ * start at the measured posture. */
+static void start_from_sensors(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
+                               wn_vec2_t foot)
+{
+    const int rs = !sensors->ground_contact;
+    int i;
+    wn_state_net_init(&a->net, a->cfg.state_net, rs);
+    wn_leg_movement_init(&a->move, foot, rs);
+    wn_mmc_init(&a->mmc, &a->cfg.geometry, sensors->joint_angle);
+    for (i = 0; i < WN_JOINTS; i++) {
+        a->joint_target[i] = sensors->joint_angle[i];
+    }
+    a->touchdown_ms = now;
+    a->liftoff_ms = now;
+    a->started = 1;
+}
+
+void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
+                   const wn_body_command_t *cmd, const wn_neighbour_table_t *nb,
+                   wn_agent_output_t *out)
+{
+    const wn_config_t *cfg = &a->cfg;
+    const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
+    const int gc = sensors->ground_contact ? 1 : 0;
+    const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
+    int swing, swing_now, pep_reached, aep_reached, transition, i;
+    wn_ms_t since;
+    wn_vec2_t target;
+
+    if (!a->started) {
+        start_from_sensors(a, now, sensors, foot);
+    }
+    a->foot = foot;
+    a->ground_contact = (uint8_t)gc;
+
+    wn_coordination_step(&a->coord, cfg, nb, v);
+
+    swing = wn_state_net_in_return_stroke(&a->net);
+    pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x;
+    aep_reached = swing && gc && (a->move.lowering || foot.x >= a->coord.aep_x) &&
+                  (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
+    wn_state_net_step(&a->net, pep_reached, aep_reached);
+    swing_now = wn_state_net_in_return_stroke(&a->net);
+    transition = swing_now != swing;
+    if (transition) {
+        if (swing_now) {
+            a->liftoff_ms = now;
+        } else {
+            a->touchdown_ms = now;
+            a->steps++;
+        }
+    }
+
+    target = wn_leg_movement_step(&a->move, &cfg->movement, foot, swing_now, transition,
+                                  wn_state_net_rs(&a->net), wn_state_net_ps(&a->net), v,
+                                  a->coord.aep_x);
+    out->mmc_iterations = (uint8_t)wn_mmc_inverse(&a->mmc, &cfg->geometry, target,
+                                                  cfg->mmc_iterations, cfg->mmc_tol,
+                                                  a->joint_target);
+    for (i = 0; i < WN_JOINTS; i++) {
+        out->joint_target[i] = a->joint_target[i];
+    }
+
+    since = (wn_ms_t)(now - a->touchdown_ms);
+    out->own.swing = (uint8_t)swing_now;
+    out->own.ground_contact = (uint8_t)gc;
+    out->own.foot_x = foot.x;
+    out->own.foot_z = foot.z;
+    out->own.pep_x = a->coord.pep_x;
+    out->own.ms_since_touchdown =
+        since >= WN_MS_SINCE_TOUCHDOWN_MAX ? WN_MS_SINCE_TOUCHDOWN_MAX : (uint16_t)since;
+    out->aep_x = a->coord.aep_x;
+    out->foot_target = target;
+}

@@ -1,0 +1,146 @@
+"""Float reference of one leg agent (paper Figs 4a, 5): mirrors firmware/core/leg_agent.c.
+
+One tick: joint sensors -> direct kinematics -> foot; neighbour table -> coordination
+-> PEP, AEP; PEP/AEP sensory units -> state net -> low-pass -> leg movement -> tarsus
+target -> MMC inverse kinematics -> joint targets; own state for broadcast.
+
+default_config(leg) holds the same numbers as firmware/core/config.c
+(wn_config_default) in SI floats; tests/firmware/test_agent.c checks that the two agree
+(the vector header carries this config).
+"""
+
+from . import coordination as _coord
+from . import kinematics as _kin
+from . import movement as _move
+from . import state_net as _sn
+
+MS_SINCE_TOUCHDOWN_MAX = 0xFFFF
+
+# Which state net: wn_state_net_kind_t order.
+_KIND = {0: "excitatory", 1: "inhibitory", 2: "mixed"}
+
+
+def default_config(leg):
+    """The defaults of wn_config_default(cfg, leg), in SI units (see docs/parts/agent.md)."""
+    seg = leg % 3  # 0 front, 1 middle, 2 hind
+    hip_x = (0.150, 0.000, -0.150)[seg]
+    L = 0.080
+    coord = {
+        "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
+        "r2_ipsi": 0.500,           # gain on the rectified band-pass output
+        "r2_contra": 0.250,
+        "bp_tau_low_ms": 40.0,
+        "bp_tau_high_ms": 120.0,
+        "r3_ipsi": 0.030,           # largest forward shift, m
+        "r3_ipsi_start": 0.500,     # stance fraction where the ramp starts at v_ref
+        "r3_ipsi_log_v": 0.250,     # threshold falls by this per doubling of v
+        "r3_contra": 0.030 if seg != 1 else 0.0,
+        "r3_contra_start": 0.500,
+        "r3_contra_v": 2.000,       # threshold falls by this per m/s
+        "r3_width": 0.250,          # width of the NL ramp, stance fraction
+        "r4_gain": 0.125,
+        "r4_v": 0.500,             # gain grows by this per m/s (LC), s/m
+        "r4_max": 0.010,
+        "v_ref": 0.100,
+        "v_min_log": 0.010,
+        "pep_min_x": -0.060,
+        "min_step": 0.020,
+    }
+    return {
+        "leg": leg,
+        "state_net": 0,
+        "geometry": {
+            "hip_x": hip_x,
+            "hip_z": 0.0,
+            "seg_len": (0.040, 0.080, 0.100),
+            "joint_min": (-2.600, 0.000, -2.900),
+            "joint_max": (-0.500, 2.800, -0.500),
+            "q_rest": (-1.571, 1.454, -2.373),
+        },
+        "movement": {
+            "stance_height": 0.110,
+            # Right legs 1 mm more anterior: the one deliberate left/right asymmetry,
+            # which breaks the exact symmetry of a same-x start (docs/parts/agent.md).
+            "pep_x": -L / 2 + (0.001 if leg >= 3 else 0.0),
+            "aep_x": L / 2,
+            "swing_height": 0.040,
+            "swing_speed": 0.350,
+            "height_gain": 30.0,
+            "ground_search": 0.020,
+            "lowpass_tau_ms": 30.0,
+            "control_period_ms": 10,
+            "min_swing_ms": 100,
+        },
+        "coordination": coord,
+        "mmc_iterations": 8,
+        "mmc_tol": 13 / 65536.0,
+        "stale_after_ms": 50,
+    }
+
+
+def idle_state():
+    return {"swing": 0, "ground_contact": 0, "foot_x": 0.0, "foot_z": 0.0, "pep_x": 0.0,
+            "ms_since_touchdown": 0}
+
+
+class Agent:
+    """One leg; step() is the float twin of wn_agent_step()."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.started = False
+        self.coord = _coord.Coordination(cfg)
+        self.net = None
+        self.move = None
+        self.mmc = None
+        self.foot = (0.0, 0.0)
+        self.ground_contact = 0
+        self.touchdown_ms = 0
+        self.liftoff_ms = 0
+        self.steps = 0
+
+    def step(self, now, joint_angle, ground_contact, walk, speed, nb):
+        """nb: 6 entries {'valid': 0/1, 'state': dict}. Returns a dict like wn_agent_output_t."""
+        cfg = self.cfg
+        g = cfg["geometry"]
+        p = cfg["movement"]
+        foot = _kin.dk_foot(g, joint_angle)
+        gc = 1 if ground_contact else 0
+        if not self.started:
+            self.started = True
+            rs = not gc
+            self.net = _sn.StateNet(_KIND[cfg["state_net"]], start_in_return_stroke=rs)
+            self.move = _move.LegMovement(foot, rs)
+            self.mmc = _kin.Mmc(g, joint_angle)
+            self.touchdown_ms = now
+            self.liftoff_ms = now
+        self.foot = foot
+        self.ground_contact = gc
+        v = max(speed, 0.0) if walk else 0.0
+        pep_x, aep_x = self.coord.step(nb, v)
+        swing = self.net.in_return_stroke()
+        pep_reached = (not swing) and walk and foot[0] <= pep_x
+        aep_reached = (swing and gc and (self.move.lowering or foot[0] >= aep_x)
+                       and now - self.liftoff_ms >= p["min_swing_ms"])
+        self.net.step(bool(pep_reached), bool(aep_reached))
+        swing_now = self.net.in_return_stroke()
+        transition = swing_now != swing
+        if transition:
+            if swing_now:
+                self.liftoff_ms = now
+            else:
+                self.touchdown_ms = now
+                self.steps += 1
+        target = self.move.step(p, foot, swing_now, transition, self.net.rs01(),
+                                self.net.ps01(), v, aep_x)
+        q, iters = self.mmc.inverse(g, target, cfg["mmc_iterations"], cfg["mmc_tol"])
+        since = min(now - self.touchdown_ms, MS_SINCE_TOUCHDOWN_MAX)
+        return {
+            "joint_target": tuple(q),
+            "own": {"swing": 1 if swing_now else 0, "ground_contact": gc,
+                    "foot_x": foot[0], "foot_z": foot[1], "pep_x": pep_x,
+                    "ms_since_touchdown": since},
+            "aep_x": aep_x,
+            "foot_target": target,
+            "mmc_iterations": iters,
+        }

@@ -1,0 +1,147 @@
+"""Float reference of coordination mechanisms 1-4 (paper section 2, Fig 5, Fig 6).
+
+Mirrors firmware/core/coordination.c in double precision (metres, m/s, seconds).
+Every influence is a function of the SENDER's broadcast state (a dict or object with
+swing, ground_contact, foot_x, foot_z, pep_x, ms_since_touchdown) plus the receiver's
+own weights; the sender's default PEP/AEP are the common robot configuration.
+"""
+
+import math
+
+from . import filters as _filters
+
+LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
+NONE = 6
+
+
+def rostral(leg):
+    """Next leg in front on the same side (NONE for a front leg)."""
+    return NONE if leg % 3 == 0 else leg - 1
+
+
+def caudal(leg):
+    """Next leg behind on the same side (NONE for a hind leg)."""
+    return NONE if leg % 3 == 2 else leg + 1
+
+
+def contralateral(leg):
+    return (leg + 3) % 6
+
+
+def _get(s, name):
+    return s[name] if isinstance(s, dict) else getattr(s, name)
+
+
+def stance_fraction(cfg, foot_x):
+    """How far a sender is through its stance: 0 at the default AEP, 1 at the default PEP."""
+    m = cfg["movement"]
+    return (m["aep_x"] - foot_x) / (m["aep_x"] - m["pep_x"])
+
+
+def rule1(cfg, w, s):
+    """Rule 1: while the caudal leg has no ground contact / swings, PEP moved back."""
+    if not (_get(s, "swing") or not _get(s, "ground_contact")):
+        return 0.0
+    return w
+
+
+def rule2_input(cfg, s):
+    """Input of the band-pass: the sender's position against its default PEP, gated by GC."""
+    if not _get(s, "ground_contact"):
+        return 0.0
+    return _get(s, "foot_x") - cfg["movement"]["pep_x"]
+
+
+def rule2_output(w, s, bp_out):
+    """Rectified band-pass output times the weight, zero while the sender has no GC."""
+    if not _get(s, "ground_contact"):
+        return 0.0
+    return w * max(bp_out, 0.0)
+
+
+def _ramp(cfg, gain, frac, threshold):
+    """The NL characteristic of Fig 5: a ramp of width r3_width starting at the
+    threshold, clipped to [0, gain] (gain is the largest shift in m)."""
+    c = cfg["coordination"]
+    r = (frac - threshold) / c["r3_width"]
+    return gain * min(max(r, 0.0), 1.0)
+
+
+def rule3_ipsi(cfg, v, s):
+    """Rule 3 from the rostral leg: zero while it is lifted; in its power stroke a
+    ramp of its stance fraction whose threshold falls logarithmically with v."""
+    c = cfg["coordination"]
+    if _get(s, "swing") or not _get(s, "ground_contact"):
+        return 0.0
+    vv = max(v, c["v_min_log"])
+    th = c["r3_ipsi_start"] - c["r3_ipsi_log_v"] * math.log2(vv / c["v_ref"])
+    return _ramp(cfg, c["r3_ipsi"], stance_fraction(cfg, _get(s, "foot_x")), th)
+
+
+def rule3_contra(cfg, v, s):
+    """Contralateral rule 3: the same ramp, threshold linear in v."""
+    c = cfg["coordination"]
+    if c["r3_contra"] == 0.0 or _get(s, "swing") or not _get(s, "ground_contact"):
+        return 0.0
+    th = c["r3_contra_start"] - c["r3_contra_v"] * v
+    return _ramp(cfg, c["r3_contra"], stance_fraction(cfg, _get(s, "foot_x")), th)
+
+
+def rule4(cfg, v, s):
+    """Rule 4 (targeting): the AEP follows the rostral foot's offset from mid-stroke
+    with a gain linear in v (LC), clipped in the positive range only."""
+    c = cfg["coordination"]
+    m = cfg["movement"]
+    if _get(s, "swing") or not _get(s, "ground_contact"):
+        return 0.0
+    mid = 0.5 * (m["aep_x"] + m["pep_x"])
+    gain = c["r4_gain"] + c["r4_v"] * v
+    return min(gain * (_get(s, "foot_x") - mid), c["r4_max"])
+
+
+class Coordination:
+    """Receiver-side state of the coordination mechanisms of one leg."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.bp_caudal = _filters.BandPass()
+        self.bp_contra = _filters.BandPass()
+        self.shift = [0.0, 0.0, 0.0, 0.0]
+        self.pep_x = cfg["movement"]["pep_x"]
+        self.aep_x = cfg["movement"]["aep_x"]
+
+    def step(self, nb, v):
+        """nb: list of 6 entries (dict with 'valid' and 'state') indexed by leg."""
+        cfg = self.cfg
+        c = cfg["coordination"]
+        m = cfg["movement"]
+        dt = m["control_period_ms"]
+        leg = cfg["leg"]
+        s = [0.0, 0.0, 0.0, 0.0]
+        cau, ros, con = caudal(leg), rostral(leg), contralateral(leg)
+
+        def entry(i):
+            if i == NONE or not nb[i]["valid"]:
+                return None
+            return nb[i]["state"]
+
+        e_cau, e_ros, e_con = entry(cau), entry(ros), entry(con)
+        # Rule 2: the band-pass nets run every tick; an invalid sender feeds 0.
+        x_cau = rule2_input(cfg, e_cau) if e_cau is not None else 0.0
+        x_con = rule2_input(cfg, e_con) if e_con is not None else 0.0
+        bp_cau = self.bp_caudal.step(x_cau, c["bp_tau_low_ms"], c["bp_tau_high_ms"], dt)
+        bp_con = self.bp_contra.step(x_con, c["bp_tau_low_ms"], c["bp_tau_high_ms"], dt)
+        if e_cau is not None:
+            s[0] += rule1(cfg, c["r1_ipsi"], e_cau)
+            s[1] += rule2_output(c["r2_ipsi"], e_cau, bp_cau)
+        if e_con is not None:
+            s[1] += rule2_output(c["r2_contra"], e_con, bp_con)
+            s[2] += rule3_contra(cfg, v, e_con)
+        if e_ros is not None:
+            s[2] += rule3_ipsi(cfg, v, e_ros)
+            s[3] += rule4(cfg, v, e_ros)
+        self.shift = s
+        self.aep_x = m["aep_x"] + s[3]
+        pep = m["pep_x"] + s[0] + s[1] + s[2]
+        self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
+        return self.pep_x, self.aep_x

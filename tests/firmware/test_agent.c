@@ -1,0 +1,289 @@
+/*
+ * test_agent.c - one leg agent (agent.h, paper Figs 4a, 5).
+ *
+ * Behaviour with an ideal plant (joint angles = last joint targets, ground contact at
+ * or below -stance_height + 0.5 mm): the leg oscillates between AEP and PEP; the first
+ * step starts from the sensors (ground -> power stroke, air -> return stroke); with
+ * walk = 0 a swing in progress finishes and the leg then stands.
+ * Against the float model (tools/vectors/agent.py): the recorded inputs are replayed
+ * open loop and the C outputs compared tick by tick. Bounds: the swing flag equals the
+ * model's except within +-1 tick of a model transition; PEP/AEP within 64 LSB (1 mm /
+ * 1000) away from transitions; the tarsus target within 64 LSB; the foot that the C joint
+ * targets give within 1 mm of the float target; joint targets within 15 mrad (the
+ * leg is redundant: the two MMC nets may pick slightly different postures).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "walknet/agent.h"
+#include "vectors/agent_vectors.h"
+
+#define MM(x) WN_Q16_MILLI(x)
+
+typedef struct {
+    wn_agent_t a;
+    wn_q16_t q[WN_JOINTS];
+    wn_ms_t now;
+} leg_t;
+
+static void leg_start(leg_t *l, wn_leg_id_t id, int x_mm, int z_mm)
+{
+    wn_config_t cfg;
+    wn_mmc_t m;
+    wn_vec2_t t;
+    wn_config_default(&cfg, id);
+    wn_agent_init(&l->a, &cfg);
+    t.x = MM(x_mm);
+    t.z = MM(z_mm);
+    wn_mmc_init(&m, &cfg.geometry, cfg.geometry.q_rest);
+    (void)wn_mmc_inverse(&m, &cfg.geometry, t, 200, 1, l->q);
+    l->now = 0;
+}
+
+static wn_agent_output_t leg_tick(leg_t *l, int walk, int speed_mm_s)
+{
+    wn_sensors_t s;
+    wn_body_command_t cmd;
+    wn_neighbour_table_t nb;
+    wn_agent_output_t out;
+    wn_vec2_t foot = wn_dk_foot(&l->a.cfg.geometry, l->q);
+    memset(&nb, 0, sizeof(nb));
+    memcpy(s.joint_angle, l->q, sizeof(s.joint_angle));
+    s.ground_contact = foot.z <= -l->a.cfg.movement.stance_height + MM(1) / 2;
+    cmd.walk = (uint8_t)walk;
+    cmd.speed = MM(speed_mm_s);
+    wn_agent_step(&l->a, l->now, &s, &cmd, &nb, &out);
+    memcpy(l->q, out.joint_target, sizeof(l->q));
+    l->now += l->a.cfg.movement.control_period_ms;
+    return out;
+}
+
+static void test_oscillates_between_aep_and_pep(void **state)
+{
+    leg_t l;
+    int k, lo = 0, td = 0, last = 0;
+    wn_q16_t xmin = WN_Q16_MAX, xmax = WN_Q16_MIN;
+    (void)state;
+    leg_start(&l, WN_LEG_L1, 0, -110);
+    for (k = 0; k < 1000; k++) {
+        wn_agent_output_t o = leg_tick(&l, 1, 100);
+        if (k > 200) {
+            xmin = wn_min(xmin, o.own.foot_x);
+            xmax = wn_max(xmax, o.own.foot_x);
+        }
+        if (o.own.swing && !last) {
+            lo++;
+            /* the swing starts at the PEP */
+            assert_true(wn_abs(o.own.foot_x - o.own.pep_x) < MM(2));
+        }
+        if (!o.own.swing && last) {
+            td++;
+            /* the stance starts at the AEP, on the ground */
+            assert_true(wn_abs(o.own.foot_x - o.aep_x) < MM(2));
+            assert_true(o.own.ground_contact);
+        }
+        last = o.own.swing;
+    }
+    /* 10 s at 0.1 m/s, L = 0.08 m: period ~ 0.8 s + swing ~ 0.27 s -> ~9 steps */
+    assert_true(lo >= 7 && lo <= 12);
+    assert_true(td >= 7);
+    assert_true(l.a.steps == (uint32_t)td);
+    assert_true(xmin > MM(-42) && xmin < MM(-38));
+    assert_true(xmax > MM(38) && xmax < MM(42));
+}
+
+static void test_starts_from_sensors(void **state)
+{
+    leg_t g, air;
+    wn_agent_output_t og, oa;
+    (void)state;
+    leg_start(&g, WN_LEG_R2, 0, -110);
+    leg_start(&air, WN_LEG_R2, -20, -80);
+    og = leg_tick(&g, 1, 100);
+    oa = leg_tick(&air, 1, 100);
+    assert_int_equal(og.own.swing, 0);
+    assert_int_equal(oa.own.swing, 1);
+    assert_true(oa.foot_target.z > MM(-81)); /* keeps lifting / moving, not dropping */
+}
+
+static void test_walk_off_finishes_swing_then_stands(void **state)
+{
+    leg_t l;
+    wn_agent_output_t o;
+    int k, swung = 0;
+    wn_q16_t x_before;
+    (void)state;
+    leg_start(&l, WN_LEG_L3, -30, -110);
+    /* walk until the leg is in a swing */
+    for (k = 0; k < 300; k++) {
+        o = leg_tick(&l, 1, 100);
+        if (o.own.swing) {
+            break;
+        }
+    }
+    assert_int_equal(o.own.swing, 1);
+    /* walk off: the swing finishes ... */
+    for (k = 0; k < 100; k++) {
+        o = leg_tick(&l, 0, 100);
+        swung |= o.own.swing;
+        if (!o.own.swing) {
+            break;
+        }
+    }
+    assert_true(swung);
+    assert_int_equal(o.own.swing, 0);
+    assert_int_equal(o.own.ground_contact, 1);
+    /* ... then the leg holds: no new swing, the foot does not move */
+    x_before = o.own.foot_x;
+    for (k = 0; k < 500; k++) {
+        o = leg_tick(&l, 0, 100);
+        assert_int_equal(o.own.swing, 0);
+    }
+    assert_true(wn_abs(o.own.foot_x - x_before) < MM(1));
+    /* ms_since_touchdown saturates */
+    for (k = 0; k < 7000; k++) {
+        o = leg_tick(&l, 0, 100);
+    }
+    assert_int_equal(o.own.ms_since_touchdown, WN_MS_SINCE_TOUCHDOWN_MAX);
+}
+
+static void test_config_matches_float_model(void **state)
+{
+    wn_config_t c;
+    (void)state;
+    wn_config_default(&c, (wn_leg_id_t)AV_LEG);
+#define SAME(a, b) assert_true(abs((int)((a) - (b))) <= 1)
+    SAME(c.movement.pep_x, AV_CFG_PEP_X);
+    SAME(c.movement.aep_x, AV_CFG_AEP_X);
+    SAME(c.movement.stance_height, AV_CFG_STANCE_HEIGHT);
+    SAME(c.movement.swing_height, AV_CFG_SWING_HEIGHT);
+    SAME(c.movement.swing_speed, AV_CFG_SWING_SPEED);
+    SAME(c.movement.height_gain, AV_CFG_HEIGHT_GAIN);
+    SAME(c.movement.ground_search, AV_CFG_GROUND_SEARCH);
+    SAME(c.movement.lowpass_tau_ms, AV_CFG_LOWPASS_TAU_MS);
+    SAME(c.coordination.r1_ipsi, AV_CFG_R1_IPSI);
+    SAME(c.coordination.r2_ipsi, AV_CFG_R2_IPSI);
+    SAME(c.coordination.r2_contra, AV_CFG_R2_CONTRA);
+    SAME(c.coordination.bp_tau_low_ms, AV_CFG_BP_TAU_LOW_MS);
+    SAME(c.coordination.bp_tau_high_ms, AV_CFG_BP_TAU_HIGH_MS);
+    SAME(c.coordination.r3_ipsi, AV_CFG_R3_IPSI);
+    SAME(c.coordination.r3_ipsi_start, AV_CFG_R3_IPSI_START);
+    SAME(c.coordination.r3_ipsi_log_v, AV_CFG_R3_IPSI_LOG_V);
+    SAME(c.coordination.r3_contra, AV_CFG_R3_CONTRA);
+    SAME(c.coordination.r3_contra_start, AV_CFG_R3_CONTRA_START);
+    SAME(c.coordination.r3_contra_v, AV_CFG_R3_CONTRA_V);
+    SAME(c.coordination.r4_gain, AV_CFG_R4_GAIN);
+    SAME(c.coordination.r4_v, AV_CFG_R4_V);
+    SAME(c.coordination.r4_max, AV_CFG_R4_MAX);
+    SAME(c.coordination.v_ref, AV_CFG_V_REF);
+    SAME(c.coordination.pep_min_x, AV_CFG_PEP_MIN_X);
+    SAME(c.coordination.min_step, AV_CFG_MIN_STEP);
+    SAME(c.coordination.r3_width, AV_CFG_R3_WIDTH);
+    SAME(c.coordination.v_min_log, AV_CFG_V_MIN_LOG);
+    assert_int_equal(c.movement.min_swing_ms, AV_CFG_MIN_SWING_MS);
+    assert_int_equal(c.mmc_iterations, AV_CFG_MMC_ITERATIONS);
+#undef SAME
+}
+
+/* Open-loop replay of the float model's inputs. */
+static void test_against_float_model(void **state)
+{
+    wn_config_t cfg;
+    static wn_agent_t a;
+    int k, i, swing_mismatch = 0, near, transitions = 0;
+    int32_t max_pep = 0, max_aep = 0, max_jt = 0, max_tgt = 0, max_foot = 0;
+    (void)state;
+    wn_config_default(&cfg, (wn_leg_id_t)AV_LEG);
+    wn_agent_init(&a, &cfg);
+    for (k = 0; k < AV_TICKS; k++) {
+        const av_row_t *r = &AV_ROWS[k];
+        wn_sensors_t s;
+        wn_body_command_t cmd;
+        wn_neighbour_table_t nb;
+        wn_agent_output_t o;
+        memset(&nb, 0, sizeof(nb));
+        for (i = 0; i < WN_JOINTS; i++) {
+            s.joint_angle[i] = r->q[i];
+        }
+        s.ground_contact = r->gc;
+        cmd.walk = r->walk;
+        cmd.speed = r->speed;
+        for (i = 0; i < WN_LEG_COUNT; i++) {
+            nb.leg[i].valid = r->nb[i].valid;
+            nb.leg[i].state.swing = r->nb[i].swing;
+            nb.leg[i].state.ground_contact = r->nb[i].gc;
+            nb.leg[i].state.foot_x = r->nb[i].foot_x;
+            nb.leg[i].state.foot_z = r->nb[i].foot_z;
+            nb.leg[i].state.pep_x = r->nb[i].pep_x;
+            nb.leg[i].state.ms_since_touchdown = r->nb[i].ms;
+        }
+        wn_agent_step(&a, r->now, &s, &cmd, &nb, &o);
+        /* near a transition of the model: +-1 tick of latitude for the state, and the
+         * integrators are re-anchored one tick apart for a while (the next 30 ticks) */
+        near = 0;
+        for (i = -30; i <= 1; i++) {
+            int j = k + i;
+            if (j > 0 && j < AV_TICKS && AV_ROWS[j].swing != AV_ROWS[j - 1].swing) {
+                near = (i >= -1) ? 2 : (near ? near : 1);
+            }
+        }
+        if (k > 0 && r->swing != AV_ROWS[k - 1].swing) {
+            transitions++;
+        }
+        if (o.own.swing != r->swing) {
+            swing_mismatch++;
+            assert_int_equal(near, 2); /* only right at a model transition */
+        }
+        if (!near) {
+            max_pep = abs(o.own.pep_x - r->pep_x) > max_pep ? abs(o.own.pep_x - r->pep_x) : max_pep;
+            max_aep = abs(o.aep_x - r->aep_x) > max_aep ? abs(o.aep_x - r->aep_x) : max_aep;
+            for (i = 0; i < WN_JOINTS; i++) {
+                int32_t d = abs(o.joint_target[i] - r->jt[i]);
+                max_jt = d > max_jt ? d : max_jt;
+            }
+            {
+                /* the tarsus target, and where the joint targets put the foot */
+                wn_vec2_t f = wn_dk_foot(&cfg.geometry, o.joint_target);
+                int32_t d = abs(o.foot_target.x - r->tx);
+                d = abs(o.foot_target.z - r->tz) > d ? abs(o.foot_target.z - r->tz) : d;
+                max_tgt = d > max_tgt ? d : max_tgt;
+                d = abs(f.x - r->tx);
+                d = abs(f.z - r->tz) > d ? abs(f.z - r->tz) : d;
+                max_foot = d > max_foot ? d : max_foot;
+            }
+        }
+    }
+    printf("agent vs float: %d transitions, %d ticks of state mismatch, max |dPEP| %d LSB, "
+           "max |dAEP| %d LSB, max |d target| %d LSB, max |DK(q) - float target| %.3f mm, "
+           "max |dq| %.2f mrad (away from transitions)\n",
+           transitions, swing_mismatch, max_pep, max_aep, max_tgt, max_foot * 1000.0 / 65536.0,
+           max_jt * 1000.0 / 65536.0);
+    assert_true(transitions >= 20);
+    assert_true(max_pep <= 64);
+    assert_true(max_aep <= 64);
+    assert_true(max_tgt <= 64);   /* tarsus target: 1 um */
+    assert_true(max_foot <= 66);  /* foot from the C joint targets: 1 mm (MMC accuracy) */
+    /* joint targets: the planar leg is redundant, so the fixed-point and the float MMC
+     * can settle on slightly different postures for the same foot: 15 mrad */
+    assert_true(max_jt <= 983);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_oscillates_between_aep_and_pep),
+        cmocka_unit_test(test_starts_from_sensors),
+        cmocka_unit_test(test_walk_off_finishes_swing_then_stands),
+        cmocka_unit_test(test_config_matches_float_model),
+        cmocka_unit_test(test_against_float_model),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,344 @@
+/*
+ * test_coordination.c - coordination mechanisms 1-4 (paper section 2, Fig 5).
+ *
+ * Each mechanism must shift the receiver's PEP/AEP in the right direction when the
+ * right neighbour sends the right state, and not at all for the other neighbours
+ * (e.g. rule 1 from L2 acts on L1, not on L3 or R1); invalid neighbours have no effect;
+ * the PEP stays inside its clip.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "walknet/config.h"
+#include "walknet/coordination.h"
+
+#define MM(x) WN_Q16_MILLI(x)
+static const wn_q16_t V_MID = WN_Q16_MILLI(120);
+
+/* A leg in mid stance at x (m, Q16). */
+static wn_leg_state_t stance_at(wn_q16_t x)
+{
+    wn_leg_state_t s;
+    memset(&s, 0, sizeof(s));
+    s.ground_contact = 1;
+    s.foot_x = x;
+    s.foot_z = MM(-110);
+    s.pep_x = MM(-40);
+    s.ms_since_touchdown = 1000;
+    return s;
+}
+
+static wn_leg_state_t swinging(void)
+{
+    wn_leg_state_t s = stance_at(MM(-40));
+    s.swing = 1;
+    s.ground_contact = 0;
+    s.foot_z = MM(-80);
+    s.ms_since_touchdown = 1000;
+    return s;
+}
+
+/* Every leg in neutral mid stance (no rule active but the weak rule 4 offset). */
+static void neutral(wn_neighbour_table_t *nb)
+{
+    int i;
+    memset(nb, 0, sizeof(*nb));
+    for (i = 0; i < WN_LEG_COUNT; i++) {
+        nb->leg[i].state = stance_at(MM(20));
+        nb->leg[i].valid = 1;
+    }
+}
+
+typedef struct {
+    wn_config_t cfg;
+    wn_coordination_t c;
+} rx_t;
+
+static void rx_init(rx_t *r, wn_leg_id_t leg)
+{
+    wn_config_default(&r->cfg, leg);
+    wn_coordination_init(&r->c, &r->cfg);
+}
+
+/* Run n ticks with the table; return the PEP of the last tick. */
+static wn_q16_t run(rx_t *r, const wn_neighbour_table_t *nb, int n, wn_q16_t v)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        wn_coordination_step(&r->c, &r->cfg, nb, v);
+    }
+    return r->c.pep_x;
+}
+
+static void test_neighbour_relations(void **state)
+{
+    (void)state;
+    assert_int_equal(wn_leg_rostral(WN_LEG_L2), WN_LEG_L1);
+    assert_int_equal(wn_leg_rostral(WN_LEG_L1), WN_LEG_COUNT);
+    assert_int_equal(wn_leg_caudal(WN_LEG_R2), WN_LEG_R3);
+    assert_int_equal(wn_leg_caudal(WN_LEG_R3), WN_LEG_COUNT);
+    assert_int_equal(wn_leg_contralateral(WN_LEG_L3), WN_LEG_R3);
+    assert_int_equal(wn_leg_contralateral(WN_LEG_R1), WN_LEG_L1);
+    assert_string_equal(wn_leg_name(WN_LEG_R2), "R2");
+    assert_string_equal(wn_leg_name(WN_LEG_COUNT), "??");
+}
+
+/* Rule 1: L2 swinging moves L1's PEP back; L3 and R1 are not affected. */
+static void test_rule1_caudal_only(void **state)
+{
+    wn_neighbour_table_t base, nb;
+    wn_leg_id_t rx;
+    (void)state;
+    neutral(&base);
+    nb = base;
+    nb.leg[WN_LEG_L2].state = swinging();
+    for (rx = WN_LEG_L1; rx < WN_LEG_COUNT; rx++) {
+        rx_t a, b;
+        wn_q16_t pa, pb;
+        rx_init(&a, rx);
+        rx_init(&b, rx);
+        pa = run(&a, &base, 50, V_MID);
+        pb = run(&b, &nb, 50, V_MID);
+        if (rx == WN_LEG_L1) {
+            assert_true(pb < pa - MM(10));
+            assert_true(b.c.shift[0] < 0);
+        } else if (rx != WN_LEG_L2) {
+            /* L3, R1, R2, R3: no rule 1 from L2 (rule 3/4 of L3 may change, not 1) */
+            assert_int_equal(b.c.shift[0], 0);
+            assert_int_equal(a.c.shift[0], 0);
+            if (rx == WN_LEG_R1 || rx == WN_LEG_R3) { /* L2 is no neighbour of theirs */
+                assert_int_equal(pb, pa);
+            }
+        }
+    }
+}
+
+/* Rule 2: a touchdown of L3 (GC on, foot at the AEP) moves L2's PEP forward for a
+ * window, then the influence decays; R3 touching down does it contralaterally for L3. */
+static void test_rule2_pulse_after_touchdown(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t a, ctl;
+    int k, peak_k = -1;
+    wn_q16_t peak = 0, base;
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_L3].state = swinging();
+    rx_init(&a, WN_LEG_L2);
+    rx_init(&ctl, WN_LEG_L2);
+    run(&a, &nb, 100, V_MID); /* settle with L3 in the air */
+    nb.leg[WN_LEG_L3].state = stance_at(MM(40));
+    base = MM(-40);
+    for (k = 0; k < 100; k++) {
+        /* the sender moves back at v after touchdown */
+        nb.leg[WN_LEG_L3].state.foot_x = MM(40) - (wn_q16_t)(k * 78); /* ~0.12 m/s */
+        run(&a, &nb, 1, V_MID);
+        if (a.c.shift[1] > peak) {
+            peak = a.c.shift[1];
+            peak_k = k;
+        }
+    }
+    assert_true(peak > MM(5));           /* a real forward shift */
+    assert_true(peak_k > 2 && peak_k < 60); /* a delayed pulse, not a step */
+    assert_true(a.c.shift[1] < peak / 4);   /* and it ends */
+    (void)ctl;
+    (void)base;
+    {
+        /* contralateral: R3 -> L3 */
+        rx_t h;
+        wn_q16_t best = 0;
+        neutral(&nb);
+        nb.leg[WN_LEG_R3].state = swinging();
+        rx_init(&h, WN_LEG_L3);
+        run(&h, &nb, 100, V_MID);
+        nb.leg[WN_LEG_R3].state = stance_at(MM(40));
+        for (k = 0; k < 40; k++) {
+            run(&h, &nb, 1, V_MID);
+            best = wn_max(best, h.c.shift[1]);
+        }
+        assert_true(best > MM(2));
+    }
+    {
+        /* not from the rostral leg: L1 touching down does nothing to L2's rule 2
+         * (compared with a control receiver whose L1 stays in stance) */
+        rx_t m, c;
+        wn_neighbour_table_t nc;
+        neutral(&nb);
+        nc = nb;
+        nb.leg[WN_LEG_L1].state = swinging();
+        rx_init(&m, WN_LEG_L2);
+        rx_init(&c, WN_LEG_L2);
+        run(&m, &nb, 100, V_MID);
+        run(&c, &nc, 100, V_MID);
+        nb.leg[WN_LEG_L1].state = stance_at(MM(40));
+        nc.leg[WN_LEG_L1].state = stance_at(MM(40));
+        for (k = 0; k < 40; k++) {
+            run(&m, &nb, 1, V_MID);
+            run(&c, &nc, 1, V_MID);
+            assert_int_equal(m.c.shift[1], c.c.shift[1]);
+            assert_true(m.c.shift[1] < MM(1) / 10);
+        }
+    }
+}
+
+/* Rule 3: L1 late in its stance moves L2's PEP forward; the further back, the more;
+ * zero while L1 is lifted; nothing for L1 from L2 (wrong direction). */
+static void test_rule3_ipsi(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t a;
+    wn_q16_t early, late, lifted;
+    (void)state;
+    neutral(&nb);
+    rx_init(&a, WN_LEG_L2);
+    nb.leg[WN_LEG_L1].state = stance_at(MM(30));
+    run(&a, &nb, 1, V_MID);
+    early = a.c.shift[2];
+    nb.leg[WN_LEG_L1].state = stance_at(MM(-35));
+    run(&a, &nb, 1, V_MID);
+    late = a.c.shift[2];
+    nb.leg[WN_LEG_L1].state = swinging();
+    run(&a, &nb, 1, V_MID);
+    lifted = a.c.shift[2];
+    assert_true(late > early);
+    assert_true(late > MM(10));
+    assert_int_equal(lifted, 0);
+    assert_true(late <= a.cfg.coordination.r3_ipsi); /* clipped */
+    {
+        rx_t f;
+        rx_init(&f, WN_LEG_L1);
+        nb.leg[WN_LEG_L2].state = stance_at(MM(-35));
+        run(&f, &nb, 1, V_MID);
+        assert_int_equal(f.c.shift[2], 0); /* L1 has no rostral leg, R1 in mid stance */
+    }
+}
+
+/* Rule 3 threshold depends on v: the same sender position gives a larger shift at a
+ * higher speed (threshold earlier in the stance). */
+static void test_rule3_speed_dependence(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t slow, fast;
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_L1].state = stance_at(MM(-5));
+    nb.leg[WN_LEG_R2].state = swinging(); /* keep contralateral rule 3 out */
+    rx_init(&slow, WN_LEG_L2);
+    rx_init(&fast, WN_LEG_L2);
+    run(&slow, &nb, 1, WN_Q16_MILLI(30));
+    run(&fast, &nb, 1, WN_Q16_MILLI(250));
+    assert_true(fast.c.shift[2] > slow.c.shift[2]);
+}
+
+/* Contralateral rule 3: R1 in late stance moves L1's PEP forward; none between the
+ * middle legs. */
+static void test_rule3_contra(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t f, m;
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_R1].state = stance_at(MM(-30));
+    nb.leg[WN_LEG_R2].state = stance_at(MM(-30));
+    rx_init(&f, WN_LEG_L1);
+    rx_init(&m, WN_LEG_L2);
+    nb.leg[WN_LEG_L1].state = swinging(); /* L2's rostral leg lifted: no ipsi rule 3 */
+    run(&f, &nb, 1, V_MID);
+    run(&m, &nb, 1, V_MID);
+    assert_true(f.c.shift[2] > MM(10));
+    assert_int_equal(m.c.shift[2], 0);
+}
+
+/* Rule 4: the AEP of L2 follows L1's foot; the positive shift is clipped. */
+static void test_rule4_targeting(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t a;
+    wn_q16_t back, front;
+    (void)state;
+    neutral(&nb);
+    rx_init(&a, WN_LEG_L2);
+    nb.leg[WN_LEG_L1].state = stance_at(MM(-30));
+    run(&a, &nb, 1, 0);
+    back = a.c.aep_x;
+    nb.leg[WN_LEG_L1].state = stance_at(MM(30));
+    run(&a, &nb, 1, 0);
+    front = a.c.aep_x;
+    assert_true(front > back);
+    assert_true(back < a.cfg.movement.aep_x);
+    nb.leg[WN_LEG_L1].state = stance_at(MM(3000)); /* absurd: must clip */
+    run(&a, &nb, 1, WN_Q16_INT(5));
+    assert_int_equal(a.c.aep_x, a.cfg.movement.aep_x + a.cfg.coordination.r4_max);
+    {
+        rx_t f; /* L1 has no rostral leg: AEP stays at the default */
+        rx_init(&f, WN_LEG_L1);
+        run(&f, &nb, 1, V_MID);
+        assert_int_equal(f.c.aep_x, f.cfg.movement.aep_x);
+    }
+}
+
+/* Invalid neighbours have no influence at all. */
+static void test_invalid_no_effect(void **state)
+{
+    wn_neighbour_table_t nb;
+    wn_leg_id_t rx;
+    int i;
+    (void)state;
+    for (rx = WN_LEG_L1; rx < WN_LEG_COUNT; rx++) {
+        rx_t a;
+        neutral(&nb);
+        for (i = 0; i < WN_LEG_COUNT; i++) {
+            nb.leg[i].state = (i % 2) ? swinging() : stance_at(MM(-38));
+            nb.leg[i].valid = 0;
+        }
+        rx_init(&a, rx);
+        run(&a, &nb, 50, V_MID);
+        for (i = 0; i < 4; i++) {
+            assert_int_equal(a.c.shift[i], 0);
+        }
+        assert_int_equal(a.c.pep_x, a.cfg.movement.pep_x);
+        assert_int_equal(a.c.aep_x, a.cfg.movement.aep_x);
+    }
+}
+
+/* Clipping: PEP never below pep_min_x nor above AEP - min_step. */
+static void test_clipping(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t a;
+    (void)state;
+    neutral(&nb);
+    rx_init(&a, WN_LEG_L2);
+    a.cfg.coordination.r1_ipsi = MM(-500);
+    nb.leg[WN_LEG_L3].state = swinging();
+    run(&a, &nb, 5, V_MID);
+    assert_int_equal(a.c.pep_x, a.cfg.coordination.pep_min_x);
+    rx_init(&a, WN_LEG_L2);
+    a.cfg.coordination.r3_ipsi = MM(500);
+    nb.leg[WN_LEG_L1].state = stance_at(MM(-39));
+    nb.leg[WN_LEG_L3].state = stance_at(MM(0));
+    run(&a, &nb, 5, V_MID);
+    assert_int_equal(a.c.pep_x, a.c.aep_x - a.cfg.coordination.min_step);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_neighbour_relations),
+        cmocka_unit_test(test_rule1_caudal_only),
+        cmocka_unit_test(test_rule2_pulse_after_touchdown),
+        cmocka_unit_test(test_rule3_ipsi),
+        cmocka_unit_test(test_rule3_speed_dependence),
+        cmocka_unit_test(test_rule3_contra),
+        cmocka_unit_test(test_rule4_targeting),
+        cmocka_unit_test(test_invalid_no_effect),
+        cmocka_unit_test(test_clipping),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
