@@ -33,10 +33,23 @@ void wn_mmc_init(wn_mmc_t *m, const wn_leg_geometry_t *g, const wn_q16_t q[WN_JO
  * (stops early when the residual is below tol, m). Writes the joint angles (clipped
  * to the joint limits) and returns the number of iterations used. The result is the
  * warm start of the next call.
+ * Implementation (kinematics.c, docs/parts/mathkin.md): d = 4, a weak pull of L1
+ * towards the rest direction resolves the redundancy; after the relaxation the coxa
+ * direction is kept and femur and tibia are closed exactly onto the target, so the
+ * tarsus error is a few um whatever max_iter is (max_iter only shapes how the coxa
+ * moves). Out of reach: the nearest posture within the limits, approximately.
  */
 int wn_mmc_inverse(wn_mmc_t *m, const wn_leg_geometry_t *g, wn_vec2_t target, int max_iter,
                    wn_q16_t tol, wn_q16_t q_out[WN_JOINTS]);
-/* Joint angles of the current MMC posture. */
+/*
+ * The mixed problem: hold R at target and the tibia (L3) at the absolute angle
+ * l3_angle (rad, against the body x axis); the net relaxes L1, L2, D1, D2. Same
+ * contract as wn_mmc_inverse otherwise. Added by mathkin (additive).
+ */
+int wn_mmc_inverse_hold_l3(wn_mmc_t *m, const wn_leg_geometry_t *g, wn_vec2_t target,
+                           wn_q16_t l3_angle, int max_iter, wn_q16_t tol,
+                           wn_q16_t q_out[WN_JOINTS]);
+/* Joint angles of the current MMC posture (clipped to the joint limits). */
 void wn_mmc_angles(const wn_mmc_t *m, const wn_leg_geometry_t *g, wn_q16_t q_out[WN_JOINTS]);
 
 #endif
