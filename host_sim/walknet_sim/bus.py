@@ -1,0 +1,175 @@
+"""python-can wiring of the six firmware leg nodes (firmware.LegNode) and the body node.
+
+Each node has its own python-can Bus on one shared channel (interface "virtual" by
+default; any python-can interface by name, e.g. "socketcan" with channel "vcan0"), so a
+sniffer Bus on that channel sees exactly the frames that the legs exchange.
+
+Timing is the caller's: every call takes the simulation time, frames are stamped with it
+(virtual buses are opened with preserve_timestamps=True) and the Sniffer restamps what it
+logs with the time it is given, so the same run gives a byte-identical can.log whatever the
+wall clock did. No threads: the sniffer is drained synchronously (no can.Notifier to stop).
+
+One tick of LegNetwork.tick(): every node first takes the frames pending on its Bus (those
+sent in earlier ticks) and steps; only then do all nodes send, so no leg sees a frame of
+the same tick and the result does not depend on the order of the legs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable, Mapping, Optional, Sequence
+
+import can
+
+from . import protocol
+from .firmware import LEGS, Firmware, LegNode
+
+DEFAULT_INTERFACE = "virtual"
+DEFAULT_CHANNEL = "walknet"
+
+
+def open_bus(interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL, **kwargs) -> can.BusABC:
+    """One node's Bus. virtual: unbounded queue (a bounded one blocks the *sender*) and the
+    sender's timestamp kept."""
+    if interface == "virtual":
+        kwargs.setdefault("preserve_timestamps", True)
+        kwargs.setdefault("receive_own_messages", False)
+    if interface == "walknet-sim":  # the simulator's lockstep interface, if present
+        from . import simbus
+        return simbus.open_bus(interface, channel, **kwargs)
+    return can.Bus(interface=interface, channel=channel, **kwargs)
+
+
+def message(can_id: int, data: bytes, now_ms: int) -> can.Message:
+    return can.Message(arbitration_id=can_id, data=data, is_extended_id=False,
+                       timestamp=now_ms / 1000.0)
+
+
+class NodeBus:
+    """A firmware leg node on its own Bus."""
+
+    def __init__(self, node: LegNode, bus: can.BusABC):
+        self.node, self.bus = node, bus
+        self.pending: list[tuple[int, bytes]] = []
+        self.sent = 0
+
+    def receive_all(self, now_ms: int) -> int:
+        n = 0
+        while (msg := self.bus.recv(timeout=0)) is not None:
+            flags = (1 if msg.is_extended_id else 0) | (2 if msg.is_remote_frame else 0)
+            data = bytes(msg.data[:msg.dlc]) if not msg.is_remote_frame else b"\0" * msg.dlc
+            self.node.receive(msg.arbitration_id, data, now_ms, flags)
+            n += 1
+        return n
+
+    def step(self, now_ms: int, joint_angles: Sequence[float], ground_contact: bool) -> list[float]:
+        self.receive_all(now_ms)
+        q = self.node.step(now_ms, joint_angles, ground_contact)
+        self.pending = self.node.pop_tx()
+        return q
+
+    def send_pending(self, now_ms: int) -> None:
+        for can_id, data in self.pending:
+            self.bus.send(message(can_id, data, now_ms))
+            self.sent += 1
+        self.pending = []
+
+    def shutdown(self) -> None:
+        self.bus.shutdown()
+
+
+class Sniffer:
+    """A separate Bus that records every frame; can.Logger writes it (.log = candump -L)."""
+
+    def __init__(self, interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL,
+                 log_path: Optional[Path] = None, log_channel: Optional[str] = None, **kwargs):
+        self.bus = open_bus(interface, channel, **kwargs)
+        self.frames: list[can.Message] = []
+        self.logger = can.Logger(str(log_path)) if log_path else None
+        self.log_channel = log_channel or channel  # the interface name written in the log
+
+    def poll(self, now_ms: Optional[int] = None) -> list[can.Message]:
+        """Take every frame pending; stamp it with now_ms (sim time) if given."""
+        got = []
+        while (msg := self.bus.recv(timeout=0)) is not None:
+            if now_ms is not None:
+                msg.timestamp = now_ms / 1000.0
+            msg.channel = self.log_channel
+            got.append(msg)
+            if self.logger:
+                self.logger.on_message_received(msg)
+        self.frames.extend(got)
+        return got
+
+    def close(self) -> None:
+        if self.logger:
+            self.logger.stop()
+            self.logger = None
+        self.bus.shutdown()
+
+
+class BodyNode:
+    """The body (harness) node: BODY_COMMAND at its cycle time, EMERGENCY_STOP on demand."""
+
+    def __init__(self, bus: can.BusABC, db=None):
+        self.bus = bus
+        self.db = db or protocol.load_dbc()
+        self.counter = 0
+        self.cmd_msg = self.db.get_message_by_name("BODY_COMMAND")
+        self.next_ms: Optional[int] = None
+
+    def send_command(self, now_ms: int, walk: bool, speed: float) -> None:
+        data = self.cmd_msg.encode({"WALK": int(walk), "SPEED": speed, "COUNTER": self.counter})
+        self.counter = (self.counter + 1) & 0x0F
+        self.bus.send(message(self.cmd_msg.frame_id, data, now_ms))
+
+    def maybe_send_command(self, now_ms: int, walk: bool, speed: float) -> bool:
+        """Send if the cycle time (GenMsgCycleTime) has come."""
+        if self.next_ms is None or now_ms >= self.next_ms:
+            self.send_command(now_ms, walk, speed)
+            self.next_ms = now_ms + self.cmd_msg.cycle_time
+            return True
+        return False
+
+    def emergency_stop(self, now_ms: int, stop: bool = True, reason: int = 1) -> None:
+        m = self.db.get_message_by_name("EMERGENCY_STOP")
+        self.bus.send(message(m.frame_id, m.encode({"STOP": int(stop), "REASON": reason}), now_ms))
+
+
+class LegNetwork:
+    """Six firmware legs, the body node and a sniffer on one channel."""
+
+    def __init__(self, fw: Optional[Firmware] = None, interface: str = DEFAULT_INTERFACE,
+                 channel: str = DEFAULT_CHANNEL, log_path: Optional[Path] = None,
+                 legs: Iterable[str] = LEGS, now_ms: int = 0, log_channel: Optional[str] = None,
+                 **bus_kwargs):
+        self.fw = fw or Firmware()
+        self.sniffer = Sniffer(interface, channel, log_path, log_channel, **bus_kwargs)
+        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs))
+                      for leg in legs}
+        self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
+        self.silenced: set[str] = set()
+
+    def tick(self, now_ms: int, sensors: Mapping[str, tuple[Sequence[float], bool]],
+             walk: bool = True, speed: float = 0.0) -> dict[str, list[float]]:
+        """One control tick at now_ms; sensors[leg] = (joint angles rad, ground contact)."""
+        targets = {leg: nb.step(now_ms, *sensors[leg]) for leg, nb in self.nodes.items()}
+        for leg, nb in self.nodes.items():
+            if leg in self.silenced:
+                nb.pending = []  # the board still runs, its transmitter is dead
+            else:
+                nb.send_pending(now_ms)
+        self.body.maybe_send_command(now_ms, walk, speed)  # heard by the legs next tick
+        self.sniffer.poll(now_ms)
+        return targets
+
+    def close(self) -> None:
+        for nb in self.nodes.values():
+            nb.shutdown()
+        self.body.bus.shutdown()
+        self.sniffer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
