@@ -1,0 +1,466 @@
+"""Pictures of a run: gait.png, positions.png, frames.png and walk.gif (or walk.mp4).
+
+- gait.png: footfall diagram as in Fig 7 of the paper: one row per leg, L1 L2 L3 R1 R2 R3 from
+  the top, a black bar for every return stroke (swing flag = 1); under it a strip with the
+  frame-wise gait class; the title gives the speed and the gait fractions.
+- positions.png: foot x (relative to the hip, body frame) of every leg over time with the PEP
+  and AEP the leg used, swing shaded.
+- frames.png: superimposed side-view frames as in Fig 8: legs every 5th control tick, the body
+  every 15th, the terrain profile under them, over a chosen time window; left legs blue, right
+  legs orange.
+- walk.gif: side-view animation, real-time playback, camera following the body (mp4 through
+  ffmpeg when asked for and available).
+Every function takes a run directory (trace.csv, robot.json, terrain.json, summary.json if
+there) or an already loaded RunData. Only the Agg canvas is used (no pyplot state), and PNGs are
+written without a software tag, so the same data give the same bytes. Units: s, m (mm on axes).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch, Polygon
+
+from . import analysis
+from .analysis import GAIT_CLASSES, GaitSeries
+from .recorder import LEGS
+
+LEFT_COLOUR = "#1f5fbf"
+RIGHT_COLOUR = "#e07b00"
+CLASS_COLOURS = {"tripod": "#2ca02c", "tetrapod": "#1f77b4", "wave": "#9467bd",
+                 "all_down": "#bbbbbb", "other": "#d62728"}
+PNG_META = {"Software": None}
+DPI = 110
+
+
+@dataclass
+class RunData:
+    series: GaitSeries
+    robot: dict
+    terrain: dict | None
+    summary: dict | None
+    run_dir: Path | None = None
+    _metrics: dict | None = None
+
+    @property
+    def metrics(self) -> dict:
+        if self._metrics is None:
+            self._metrics = analysis.metrics_from_series(self.series)
+        return self._metrics
+
+
+def _default_robot() -> dict:
+    try:  # the plant's geometry, if that module is there
+        from .geometry import RobotGeometry
+        g = RobotGeometry()
+        return {"legs": {leg: {"hip_x": lg.hip_x, "hip_z": lg.hip_z, "seg_len": list(lg.seg_len)}
+                         for leg, lg in zip(LEGS, g.legs)},
+                "body": {"length": g.body.length, "height": g.body.height}}
+    except Exception:
+        from .synthetic import ROBOT
+        return ROBOT
+
+
+def load_run(run: str | Path | RunData) -> RunData:
+    if isinstance(run, RunData):
+        return run
+    d = Path(run)
+
+    def js(name):
+        p = d / name
+        return json.loads(p.read_text()) if p.exists() else None
+
+    return RunData(series=analysis.as_series(d / "trace.csv"), robot=js("robot.json") or
+                   _default_robot(), terrain=js("terrain.json"), summary=js("summary.json"),
+                   run_dir=d)
+
+
+def _out(run: RunData, path, name: str) -> Path:
+    if path is not None:
+        return Path(path)
+    if run.run_dir is None:
+        raise ValueError(f"no run dir: say where {name} goes")
+    return run.run_dir / name
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=DPI, metadata=PNG_META)
+    return path
+
+
+def swing_intervals(t: np.ndarray, flag: np.ndarray) -> list[tuple[float, float]]:
+    """(start, duration) of every run of flag = 1; a run lasts until the next tick's time."""
+    if t.size == 0:
+        return []
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
+    f = np.concatenate([[0], np.asarray(flag, dtype=np.int8), [0]])
+    d = np.diff(f)
+    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
+    t_end = np.append(t, t[-1] + dt)
+    return [(float(t[a]), float(t_end[b] - t[a])) for a, b in zip(starts, ends)]
+
+
+def _speed_text(run: RunData) -> str:
+    m = run.metrics
+    parts = []
+    if run.summary and run.summary.get("speed_command_mps") is not None:
+        parts.append(f"command {run.summary['speed_command_mps']:.3f} m/s")
+    v = m.get("mean_body_speed_mps")
+    if v is not None:
+        parts.append(f"mean body speed {v:.3f} m/s")
+    return ", ".join(parts)
+
+
+def _fractions_text(m: dict) -> str:
+    f = m["gait_fractions"]
+    return "  ".join(f"{k.replace('_', '-')} {100 * f[k]:.0f}%" for k in GAIT_CLASSES)
+
+
+# ---------------------------------------------------------------------------------------------
+# gait.png
+# ---------------------------------------------------------------------------------------------
+
+def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = None) -> Path:
+    """Footfall diagram (Fig 7): a black bar per return stroke, legs L1 L2 L3 R1 R2 R3."""
+    run = load_run(run)
+    s = run.series.window(t0, t1)
+    m = run.metrics if (t0 is None and t1 is None) else analysis.metrics_from_series(s)
+    span = float(s.t[-1] - s.t[0]) if s.n > 1 else 1.0
+    fig = Figure(figsize=(min(16.0, max(8.0, 0.5 * span + 4)), 4.2))
+    gs = fig.add_gridspec(2, 1, height_ratios=[6, 1], hspace=0.08)
+    ax = fig.add_subplot(gs[0])
+    axc = fig.add_subplot(gs[1], sharex=ax)
+    for row, leg in enumerate(LEGS):
+        y = len(LEGS) - 1 - row
+        bars = swing_intervals(s.t, s.swing[row])
+        ax.broken_barh(bars, (y - 0.32, 0.64), facecolors="black", edgecolors="none")
+    ax.set_yticks(range(len(LEGS)))
+    ax.set_yticklabels(list(reversed(LEGS)))
+    ax.set_ylim(-0.6, len(LEGS) - 0.4)
+    ax.axhline(2.5, color="0.6", lw=0.8)  # left legs above, right legs below
+    ax.tick_params(labelbottom=False)
+    ax.set_ylabel("leg (black = return stroke)")
+    ax.grid(axis="x", color="0.85", lw=0.6)
+    ax.set_axisbelow(True)
+    tcs = m.get("tripod_coordination_strength")
+    title = "Footfall pattern"
+    sp = _speed_text(run)
+    if sp:
+        title += f" - {sp}"
+    ax.set_title(f"{title}\n{_fractions_text(m)}"
+                 + (f"   tripod coordination strength {tcs:.2f}" if tcs is not None else ""),
+                 fontsize=10)
+    # frame-wise gait class strip
+    cls = analysis.gait_class_per_tick(s.swing)
+    for ci, name in enumerate(GAIT_CLASSES):
+        axc.broken_barh(swing_intervals(s.t, cls == ci), (0, 1),
+                        facecolors=CLASS_COLOURS[name], edgecolors="none")
+    axc.set_yticks([])
+    axc.set_ylim(0, 1)
+    axc.set_xlim(s.t[0], s.t[-1] + (s.dt if s.n > 1 else 0.0))
+    axc.set_xlabel("time (s)")
+    axc.legend(handles=[Patch(color=CLASS_COLOURS[n], label=n.replace("_", "-"))
+                        for n in GAIT_CLASSES], ncol=5, fontsize=7, loc="upper center",
+               bbox_to_anchor=(0.5, -0.9), frameon=False)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.86, bottom=0.24)
+    return _save(fig, _out(run, path, "gait.png"))
+
+
+# ---------------------------------------------------------------------------------------------
+# positions.png
+# ---------------------------------------------------------------------------------------------
+
+def plot_positions(run: Any, path=None, t0: float | None = None, t1: float | None = None) -> Path:
+    """Foot x of every leg over time with its PEP and AEP; return strokes shaded."""
+    run = load_run(run)
+    s = run.series.window(t0, t1)
+    if s.foot_x is None:
+        raise ValueError("trace has no foot_x_m")
+    span = float(s.t[-1] - s.t[0]) if s.n > 1 else 1.0
+    fig = Figure(figsize=(min(16.0, max(8.0, 0.5 * span + 4)), 9.0))
+    axes = fig.subplots(len(LEGS), 1, sharex=True, sharey=True)
+    for row, (leg, ax) in enumerate(zip(LEGS, axes)):
+        colour = LEFT_COLOUR if leg[0] == "L" else RIGHT_COLOUR
+        for a, w in swing_intervals(s.t, s.swing[row]):
+            ax.axvspan(a, a + w, color="0.88", lw=0)
+        ax.plot(s.t, 1e3 * s.foot_x[row], color=colour, lw=1.2, label="foot x")
+        if s.pep is not None:
+            ax.plot(s.t, 1e3 * s.pep[row], color="#c0392b", lw=0.9, ls="--", label="PEP")
+        if s.aep is not None:
+            ax.plot(s.t, 1e3 * s.aep[row], color="#27ae60", lw=0.9, ls="--", label="AEP")
+        ax.set_ylabel("x (mm)", fontsize=8)
+        ax.text(-0.1, 0.5, leg, transform=ax.transAxes, fontsize=11, fontweight="bold",
+                va="center", ha="center", color=colour)
+        ax.margins(y=0.1)
+        ax.grid(color="0.9", lw=0.5)
+    axes[0].legend(loc="upper right", ncol=4, fontsize=8, framealpha=0.9,
+                   handles=[*axes[0].get_lines(), Patch(color="0.88", label="return stroke")])
+    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_xlim(s.t[0], s.t[-1])
+    title = "Foot position relative to the hip (body frame)"
+    sp = _speed_text(run)
+    axes[0].set_title(title + (f" - {sp}" if sp else ""), fontsize=10)
+    fig.subplots_adjust(left=0.13, right=0.98, top=0.95, bottom=0.06, hspace=0.12)
+    return _save(fig, _out(run, path, "positions.png"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Side view geometry
+# ---------------------------------------------------------------------------------------------
+
+def _rot(pitch: float, x: float, z: float) -> tuple[float, float]:
+    c, s = math.cos(pitch), math.sin(pitch)
+    return c * x - s * z, s * x + c * z
+
+
+def leg_points_world(leg_geom: dict, q: Sequence[float] | None, foot: tuple[float, float] | None,
+                     body_x: float, body_z: float, pitch: float) -> np.ndarray:
+    """World points hip, knee, ankle, foot (joint angles) or hip, foot (no angles), shape (k, 2)."""
+    hx, hz = _rot(pitch, leg_geom["hip_x"], leg_geom.get("hip_z", 0.0))
+    x, z = body_x + hx, body_z + hz
+    pts = [(x, z)]
+    if q is not None and np.all(np.isfinite(q)):
+        a = pitch
+        for length, qi in zip(leg_geom["seg_len"], q):
+            a += qi
+            x += length * math.cos(a)
+            z += length * math.sin(a)
+            pts.append((x, z))
+    elif foot is not None:
+        fx, fz = _rot(pitch, *foot)
+        pts.append((x + fx, z + fz))
+    return np.array(pts)
+
+
+def body_outline(robot: dict, body_x: float, body_z: float, pitch: float) -> np.ndarray:
+    L = robot.get("body", {}).get("length", 0.4)
+    H = robot.get("body", {}).get("height", 0.05)
+    corners = [(-L / 2, -H / 2), (L / 2, -H / 2), (L / 2, H / 2), (-L / 2, H / 2)]
+    return np.array([(body_x + px, body_z + pz) for px, pz in
+                     (_rot(pitch, cx, cz) for cx, cz in corners)])
+
+
+def _legs_at(run: RunData, s: GaitSeries, k: int) -> list[tuple[str, np.ndarray]]:
+    out = []
+    bx = float(s.body_x[k]) if s.body_x is not None else 0.0
+    bz = float(s.body_z[k]) if s.body_z is not None else 0.0
+    bp = float(s.pitch[k]) if s.pitch is not None else 0.0
+    for i, leg in enumerate(LEGS):
+        q = s.q[i, :, k] if s.q is not None else None
+        foot = ((float(s.foot_x[i, k]), float(s.foot_z[i, k]))
+                if s.foot_x is not None and s.foot_z is not None else None)
+        out.append((leg, leg_points_world(run.robot["legs"][leg], q, foot, bx, bz, bp)))
+    return out
+
+
+def _terrain_lines(terrain: dict | None) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Distinct terrain tracks as (label, x, z); identical tracks are drawn once."""
+    if not terrain or "tracks" not in terrain:
+        return []
+    seen: dict[tuple, list[str]] = {}
+    data = {}
+    for leg in LEGS:
+        tr = terrain["tracks"].get(leg)
+        if tr is None:
+            continue
+        key = (tuple(np.round(tr["x"], 6)), tuple(np.round(tr["z"], 6)))
+        seen.setdefault(key, []).append(leg)
+        data[key] = (np.asarray(tr["x"], float), np.asarray(tr["z"], float))
+    return [(" ".join(legs), *data[key]) for key, legs in seen.items()]
+
+
+def _track_colour(label: str) -> str:
+    legs = label.split()
+    if all(leg[0] == "L" for leg in legs):
+        return "#0b3d91"
+    if all(leg[0] == "R" for leg in legs):
+        return "#a04f00"
+    return "0.35"
+
+
+def clip_polyline(x: np.ndarray, z: np.ndarray, lo: float, hi: float):
+    """The part of a ground polyline over [lo, hi], its ends interpolated (vertical edges kept)."""
+    inside = (x > lo) & (x < hi)
+    xs = np.concatenate([[lo], x[inside], [hi]])
+    zs = np.concatenate([[np.interp(lo, x, z)], z[inside], [np.interp(hi, x, z)]])
+    return xs, zs
+
+
+def _draw_terrain(ax, terrain, x_lo: float, x_hi: float) -> None:
+    lines = _terrain_lines(terrain)
+    for label, x, z in lines:
+        xs, zs = clip_polyline(x, z, x_lo, x_hi)
+        if len(lines) == 1:
+            ax.plot(xs, zs, color="0.25", lw=1.6, label="ground", zorder=6)
+            ax.fill_between(xs, zs, float(np.min(zs)) - 1.0, color="0.92", zorder=0)
+        else:
+            # on top of the legs: where the ground is matters more than a foot behind it
+            ax.plot(xs, zs, color=_track_colour(label), lw=1.8, label=f"ground {label}",
+                    zorder=6, alpha=0.85)
+
+
+# ---------------------------------------------------------------------------------------------
+# frames.png
+# ---------------------------------------------------------------------------------------------
+
+def default_window(s: GaitSeries, length_s: float | None = None) -> tuple[float, float]:
+    """About one step cycle (0.5..2 s) in the middle of the run (past the start-up transient)."""
+    if length_s is None:
+        per = analysis.metrics_from_series(s).get("mean_period_s")
+        length_s = min(2.0, max(0.5, per)) if per else 1.0
+    t_a, t_b = float(s.t[0]), float(s.t[-1])
+    if t_b - t_a <= length_s:
+        return t_a, t_b
+    mid = 0.5 * (t_a + t_b)
+    return mid - length_s / 2, mid + length_s / 2
+
+
+def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None = None,
+                leg_every: int = 5, body_every: int = 15) -> Path:
+    """Superimposed side-view frames (Fig 8): legs every 5th tick, body every 15th."""
+    run = load_run(run)
+    if run.series.body_x is None:
+        raise ValueError("trace has no body pose")
+    if t0 is None and t1 is None:
+        t0, t1 = default_window(run.series)
+    s = run.series.window(t0, t1)
+    if s.n == 0:
+        raise ValueError(f"no ticks in the window {t0}..{t1}")
+    L = run.robot.get("body", {}).get("length", 0.4)
+    x_lo = float(np.nanmin(s.body_x)) - 0.6 * L
+    x_hi = float(np.nanmax(s.body_x)) + 0.6 * L
+    fig = Figure(figsize=(min(16.0, max(7.0, 14.0 * (x_hi - x_lo))), 3.6))
+    ax = fig.add_subplot(1, 1, 1)
+    _draw_terrain(ax, run.terrain, x_lo, x_hi)
+    n_leg = len(range(0, s.n, leg_every))
+    for j, k in enumerate(range(0, s.n, leg_every)):
+        fade = 0.25 + 0.6 * j / max(n_leg - 1, 1)   # later frames darker: direction of time
+        for leg, pts in _legs_at(run, s, k):
+            colour = LEFT_COLOUR if leg[0] == "L" else RIGHT_COLOUR
+            ax.plot(pts[:, 0], pts[:, 1], color=colour, lw=0.8, alpha=fade, zorder=3,
+                    solid_capstyle="round")
+    for k in range(0, s.n, body_every):
+        poly = body_outline(run.robot, float(s.body_x[k]), float(s.body_z[k]),
+                            float(s.pitch[k]) if s.pitch is not None else 0.0)
+        ax.add_patch(Polygon(poly, closed=True, fill=False, ec="black", lw=0.7, alpha=0.5,
+                             zorder=4))
+    ax.plot([], [], color=LEFT_COLOUR, label="left legs")
+    ax.plot([], [], color=RIGHT_COLOUR, label="right legs")
+    ax.plot([], [], color="black", lw=0.7, label="body")
+    ax.set_aspect("equal")
+    ax.set_xlim(x_lo, x_hi)
+    zs = np.concatenate([p[:, 1] for _, p in _legs_at(run, s, 0)])
+    z_top = float(np.nanmax(s.body_z)) + run.robot.get("body", {}).get("height", 0.05)
+    z_bot = min(float(np.nanmin(zs)), 0.0) - 0.02
+    ax.set_ylim(z_bot, z_top + 0.03)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_title(f"Side view, t = {s.t[0]:.2f} to {s.t[-1]:.2f} s: legs every {leg_every}th "
+                 f"tick, body every {body_every}th (later = darker)", fontsize=10)
+    ax.legend(loc="upper right", fontsize=8, ncol=4, framealpha=0.9)
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.88, bottom=0.16)
+    return _save(fig, _out(run, path, "frames.png"))
+
+
+# ---------------------------------------------------------------------------------------------
+# walk.gif / walk.mp4
+# ---------------------------------------------------------------------------------------------
+
+def _frame_ticks(s: GaitSeries, fps: float, max_frames: int) -> tuple[np.ndarray, float]:
+    """Tick indices of the animation frames and the frame duration in s (real time)."""
+    dt = s.dt if s.n > 1 else 0.01
+    stride = max(1, int(round(1.0 / (fps * dt))))
+    stride = max(stride, int(math.ceil(s.n / max_frames)))
+    return np.arange(0, s.n, stride), stride * dt
+
+
+def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400,
+                   fmt: str = "gif", size=(5.0, 2.4), dpi: int = 80) -> Path:
+    """Side-view animation following the body; fmt 'gif' (pillow), 'mp4' (ffmpeg), or 'auto'."""
+    from PIL import Image
+
+    run = load_run(run)
+    s = run.series
+    if s.body_x is None:
+        raise ValueError("trace has no body pose")
+    if fmt == "auto":
+        fmt = "mp4" if shutil.which("ffmpeg") else "gif"
+    if fmt == "mp4" and not shutil.which("ffmpeg"):
+        raise RuntimeError("mp4 needs ffmpeg, which is not installed; use fmt='gif'")
+    out = _out(run, path, f"walk.{fmt}")
+    ticks, frame_s = _frame_ticks(s, fps, max_frames)
+    L = run.robot.get("body", {}).get("length", 0.4)
+    z_top = float(np.nanmax(s.body_z)) + 0.06
+    z_bot = min(-0.04, float(np.nanmin(s.body_z)) - 0.16)  # a strip of ground under the feet
+    half = max(0.65 * L, 0.5 * (z_top - z_bot) * size[0] / size[1])
+    z_bot = z_top - 2 * half * size[1] / size[0]
+    fig = Figure(figsize=size, dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
+    x_all_lo, x_all_hi = float(np.nanmin(s.body_x)) - 2 * half, float(np.nanmax(s.body_x)) + 2 * half
+    _draw_terrain(ax, run.terrain, x_all_lo, x_all_hi)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_ylim(z_bot, z_top)
+    body = Polygon(body_outline(run.robot, 0, 0, 0), closed=True, fc="0.3", ec="black", zorder=4)
+    ax.add_patch(body)
+    # right legs (far side) drawn first and thinner, left legs (near side) on top
+    lines = {leg: ax.plot([], [], color=LEFT_COLOUR if leg[0] == "L" else RIGHT_COLOUR,
+                          lw=2.2 if leg[0] == "L" else 1.6, marker="o", ms=2.5,
+                          zorder=5 if leg[0] == "L" else 3)[0] for leg in LEGS}
+    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
+    images = []
+    mp4_writer = None
+    if fmt == "mp4":
+        from matplotlib.animation import FFMpegWriter
+        mp4_writer = FFMpegWriter(fps=1.0 / frame_s)
+        mp4_writer.setup(fig, str(out), dpi=dpi)
+    palette_img = None
+    for k in ticks:
+        bx, bz = float(s.body_x[k]), float(s.body_z[k])
+        bp = float(s.pitch[k]) if s.pitch is not None else 0.0
+        body.set_xy(body_outline(run.robot, bx, bz, bp))
+        for i, (leg, pts) in enumerate(_legs_at(run, s, int(k))):
+            lines[leg].set_data(pts[:, 0], pts[:, 1])
+            lines[leg].set_linestyle("--" if s.swing[i, k] else "-")
+        ax.set_xlim(bx - half, bx + half)
+        label.set_text(f"t = {s.t[k]:5.2f} s   x = {bx:5.2f} m")
+        if mp4_writer is not None:
+            mp4_writer.grab_frame()
+            continue
+        canvas.draw()
+        img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(),
+                               "raw", "RGBA", 0, 1).convert("RGB")
+        if palette_img is None:  # one palette for the whole film: stable colours, same bytes
+            palette_img = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+            images.append(palette_img)
+        else:
+            images.append(img.quantize(palette=palette_img, dither=Image.Dither.NONE))
+    if mp4_writer is not None:
+        mp4_writer.finish()
+        return out
+    images[0].save(out, save_all=True, append_images=images[1:], loop=0,
+                   duration=int(round(1000 * frame_s)), optimize=False)
+    return out
+
+
+def make_all(run: Any, video: bool = True, frames_window: tuple[float, float] | None = None,
+             video_fmt: str = "gif") -> list[Path]:
+    """Every picture of a run into its run dir; returns the paths written."""
+    run = load_run(run)
+    out = [plot_gait(run), plot_positions(run)]
+    w = frames_window or (None, None)
+    out.append(plot_frames(run, t0=w[0], t1=w[1]))
+    if video:
+        out.append(make_animation(run, fmt=video_fmt))
+    return out
