@@ -1,0 +1,260 @@
+"""The lockstep loop: plant -> leg nodes -> bus -> plant, and everything a run writes.
+
+One control tick (10 ms, the firmware's control_period_ms) at time t:
+  1. the plant's sensors of time t (joint angles, ground contact) go to each leg node;
+  2. each node takes the frames pending on its own python-can Bus (all sent in earlier
+     ticks), steps its firmware agent and queues its frames; only when every node has
+     stepped do they send, so no leg sees a frame of the same tick and the order in which
+     the harness steps the legs does not matter;
+  3. the body node (this harness) sends BODY_COMMAND at its DBC cycle time;
+  4. the sniffer drains the channel into can.log (stamped with simulation time);
+  5. the joint targets go to the servos and the physics runs the steps of one tick.
+No leg gets anything else from the harness: no phase, no schedule, no neighbour data
+but the frames on the bus.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import traceback
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from . import analysis, canlog, plots, protocol, recorder
+from .bus import LegNetwork
+from .firmware import LEGS, Firmware
+from .geometry import BodyGeometry, LegGeometry, RobotGeometry
+from .plant import PhysicsParams, Plant
+from .scenario import Scenario
+from .start import start_postures
+from .terrain import Flat, Irregular, Obstacle, Step, Terrain
+
+SPEED_RANGE_MPS = (0.03, 0.25)
+"""Supported range of the speed command (docs/simulator.md: where the gait holds up)."""
+
+TRACE_FLUSH_TICKS = 100
+"""trace.csv is written in chunks of this many ticks, so a crashed run keeps its trace."""
+
+
+def robot_geometry(fw: Firmware) -> tuple[RobotGeometry, dict]:
+    """The Box2D robot from the firmware's own config (wn_config_default), so the numbers
+    exist once. Returns the geometry and the config of L1 (movement parameters)."""
+    legs = []
+    cfg0 = None
+    for leg in LEGS:
+        cfg = fw.config(leg)
+        cfg0 = cfg0 or cfg
+        g = cfg["geometry"]
+        legs.append(LegGeometry(hip_x=g["hip_x"], hip_z=g["hip_z"], seg_len=tuple(g["seg_len"]),
+                                joint_min=tuple(g["joint_min"]), joint_max=tuple(g["joint_max"]),
+                                q_rest=tuple(g["q_rest"])))
+    return RobotGeometry(body=BodyGeometry(), legs=tuple(legs)), cfg0
+
+
+def build_terrain(sc: Scenario) -> Terrain:
+    t = sc.terrain
+    if t.kind == "flat":
+        feature = Flat()
+    elif t.kind == "irregular":
+        feature = Irregular(seed=t.seed, amplitude=t.amplitude_m)
+    elif t.kind == "obstacle":
+        feature = Obstacle(x=t.x_m, length=t.length_m, height=t.height_m)
+    else:
+        feature = Step(x=t.x_m, height=t.height_m)
+    left = feature if t.side in ("left", "both") else Flat()
+    right = feature if t.side in ("right", "both") else Flat()
+    return Terrain.sides(left, right)
+
+
+def _robot_json(geom: RobotGeometry, period_s: float) -> dict:
+    return {
+        "legs": {name: {"hip_x": leg.hip_x, "hip_z": leg.hip_z, "seg_len": list(leg.seg_len),
+                        "joint_min": list(leg.joint_min), "joint_max": list(leg.joint_max)}
+                 for name, leg in zip(LEGS, geom.legs)},
+        "body": {"length": geom.body.length, "height": geom.body.height, "mass": geom.body.mass},
+        "foot_radius": geom.foot_radius,
+        "control_period_s": period_s,
+    }
+
+
+def _terrain_json(terrain: Terrain, x_lo: float, x_hi: float) -> dict:
+    xs = np.round(np.arange(x_lo, x_hi, 0.005), 6)
+    return {"tracks": {leg: {"x": xs.tolist(), "z": np.round(terrain.height(i, xs), 6).tolist()}
+                       for i, leg in enumerate(LEGS)}}
+
+
+def log_bus_load(path: Path, duration_s: float, bitrate: int = 500_000) -> tuple[int, float]:
+    """Frames in a candump -L log and the share of `bitrate` they used over duration_s,
+    each frame counted with worst-case bit stuffing (protocol.frame_bits)."""
+    frames, bits = 0, 0
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) < 3 or "#" not in parts[2]:
+                continue
+            data = parts[2].split("#", 1)[1]
+            frames += 1
+            bits += protocol.frame_bits(len(data) // 2)
+    return frames, bits / duration_s / bitrate
+
+
+class Run:
+    """One simulation of a scenario into a run directory."""
+
+    def __init__(self, sc: Scenario, out_dir: Path, fw: Optional[Firmware] = None):
+        self.sc = sc
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.fw = fw or Firmware()
+        self.geometry, cfg = robot_geometry(self.fw)
+        mv = cfg["movement"]
+        self.period_ms = int(mv["control_period_ms"])
+        self.period_s = self.period_ms / 1000.0
+        self.n_ticks = int(round(sc.duration_s / self.period_s))
+        self.terrain = build_terrain(sc)
+        q0 = start_postures(sc.start.mode, sc.start.seed, self.geometry.legs, mv["pep_x"],
+                            mv["aep_x"], mv["stance_height"])
+        physics = replace(PhysicsParams(), rate_hz=sc.physics.hz, substeps=sc.physics.substeps)
+        self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0)
+        self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
+                              log_path=self.out / "can.log", log_channel="vcan0")
+        self.nodes = [self.net.nodes[leg].node for leg in LEGS]
+
+    def _perturbed(self, t: float) -> list[int]:
+        return [LEGS.index(p.leg) for p in self.sc.perturbation if p.t_s <= t < p.t_s + p.duration_s]
+
+    def run(self, progress: bool = False) -> dict[str, Any]:
+        sc, plant, net = self.sc, self.plant, self.net
+        held: dict[int, np.ndarray] = {}
+        rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
+        buffered = 0
+        bar = None
+        if progress:
+            try:
+                from tqdm import tqdm
+                bar = tqdm(total=self.n_ticks, unit="tick", desc="walknet-sim", leave=False)
+            except ImportError:
+                bar = None
+        wall0 = time.perf_counter()
+        error = None
+        with recorder.TraceWriter(self.out / "trace.csv") as trace:
+            try:
+                for k in range(self.n_ticks):
+                    t = k * self.period_s
+                    now_ms = k * self.period_ms
+                    q = plant.joint_angles()
+                    gc = plant.ground_contact()
+                    sensors = {leg: (q[i], bool(gc[i])) for i, leg in enumerate(LEGS)}
+                    targets = net.tick(now_ms, sensors, walk=True, speed=sc.speed_mps)
+                    tq = np.array([targets[leg] for leg in LEGS])
+                    # A perturbation holds a leg's servos where they are: the controller
+                    # keeps commanding, the leg does not follow (Fig 7a).
+                    for i in self._perturbed(t):
+                        held.setdefault(i, q[i].copy())
+                        tq[i] = held[i]
+                    for i in list(held):
+                        if i not in self._perturbed(t):
+                            del held[i]
+                    bx, bz, pitch = plant.body_pose()
+                    r = rows[buffered]
+                    for i, node in enumerate(self.nodes):
+                        own = node.node.out.own
+                        r[i, :] = (t, i, own.swing, own.ground_contact, own.foot_x / 65536.0,
+                                   own.foot_z / 65536.0, own.pep_x / 65536.0,
+                                   node.node.out.aep_x / 65536.0, bx, bz, pitch,
+                                   q[i, 0], q[i, 1], q[i, 2], tq[i, 0], tq[i, 1], tq[i, 2])
+                    buffered += 1
+                    if buffered == TRACE_FLUSH_TICKS:
+                        self._flush(trace, rows, buffered)
+                        buffered = 0
+                    plant.set_targets(tq)
+                    plant.step(self.period_s)
+                    if bar is not None:
+                        bar.update(1)
+            except Exception as e:  # keep the logs of a crashed run, then report it
+                error = f"{type(e).__name__}: {e}"
+                traceback.print_exc()
+            finally:
+                self._flush(trace, rows, buffered)
+                net.close()
+                if bar is not None:
+                    bar.close()
+        wall = time.perf_counter() - wall0
+        return self._finish(wall, error)
+
+    @staticmethod
+    def _flush(trace: recorder.TraceWriter, rows: np.ndarray, n: int) -> None:
+        cols = recorder.TRACE_COLUMNS
+        for k in range(n):
+            for i in range(6):
+                r = rows[k, i]
+                trace.write_row({c: (LEGS[int(r[1])] if c == "leg" else r[j]) for j, c in enumerate(cols)})
+
+    def _finish(self, wall_s: float, error: Optional[str]) -> dict[str, Any]:
+        sc = self.sc
+        (self.out / "robot.json").write_text(json.dumps(_robot_json(self.geometry, self.period_s),
+                                                        indent=2, sort_keys=True) + "\n")
+        bx = self.plant.body_pose()[0]
+        (self.out / "terrain.json").write_text(json.dumps(_terrain_json(self.terrain, -0.6, bx + 0.6)) + "\n")
+        (self.out / "scenario.json").write_text(json.dumps(sc.to_dict(), indent=2, sort_keys=True) + "\n")
+        m = analysis.metrics_from_trace(self.out / "trace.csv")
+        rep = self.plant.report()
+        frames, load = log_bus_load(self.out / "can.log", self.n_ticks * self.period_s)
+        summary = {
+            "sim_time_s": self.n_ticks * self.period_s,
+            "wall_time_s": wall_s,
+            "real_time_factor": (self.n_ticks * self.period_s) / wall_s if wall_s > 0 else None,
+            "speed_command_mps": sc.speed_mps,
+            "speed_range_mps": list(SPEED_RANGE_MPS),
+            "terrain": sc.terrain.kind,
+            "start": sc.start.mode,
+            "body_distance_m": m.get("body_distance_m"),
+            "mean_body_speed_mps": m.get("mean_body_speed_mps"),
+            "falls": rep["falls"],
+            "first_fall_time_s": rep["first_fall_time_s"],
+            "steps_per_leg": m["steps_per_leg"],
+            "swing_duration_s": m["swing_duration_s"],
+            "stance_duration_s": m["stance_duration_s"],
+            "mean_swing_duration_s": m["mean_swing_duration_s"],
+            "mean_stance_duration_s": m["mean_stance_duration_s"],
+            "duty_factor": m["duty_factor"],
+            "gait_fractions": m["gait_fractions"],
+            "tripod_coordination_strength": m["tripod_coordination_strength"],
+            "phase_ipsilateral": m["phase_ipsilateral"],
+            "phase_contralateral": m["phase_contralateral"],
+            "max_joint_separation_m": rep["max_joint_separation_m"],
+            "frames_on_bus": frames,
+            "bus_load_500k": load,
+            "node_counters": {leg: n.counters() for leg, n in zip(LEGS, self.nodes)},
+            "error": error,
+        }
+        recorder.write_summary(self.out / "summary.json", summary)
+        return summary
+
+
+def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: bool = True) -> dict:
+    out_dir = Path(out_dir)
+    r = Run(sc, out_dir)
+    try:
+        summary = r.run(progress=progress)
+    finally:
+        r.plant.close()
+    if pictures:
+        w = sc.output.frames_window_s
+        window = (w[0], w[1]) if w[1] > w[0] else None
+        plots.make_all(out_dir, video=sc.output.video, frames_window=window)
+    return summary
+
+
+def analyze_run(run_dir: Path) -> dict:
+    report = canlog.analyze_run(run_dir)
+    print(canlog.format_report(report))
+    return {"agree": report["agree"], "lag_ticks": report.get("lag_ticks"),
+            "common_ticks": report.get("common_ticks"),
+            "disagreements": [k for k, v in (report.get("comparison") or {}).get("metrics", {}).items()
+                              if isinstance(v, dict) and not v.get("agree", True)]}
