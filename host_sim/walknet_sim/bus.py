@@ -21,7 +21,7 @@ from typing import Iterable, Mapping, Optional, Sequence
 import can
 
 from . import protocol
-from .firmware import LEGS, Firmware, LegNode
+from .firmware import FRAME_RECORD, LEGS, Firmware, LegNode
 
 DEFAULT_INTERFACE = "virtual"
 DEFAULT_CHANNEL = "walknet"
@@ -44,32 +44,78 @@ def message(can_id: int, data: bytes, now_ms: int) -> can.Message:
                        timestamp=now_ms / 1000.0)
 
 
+def _pack(msg: can.Message) -> bytes:
+    flags = (1 if msg.is_extended_id else 0) | (2 if msg.is_remote_frame else 0)
+    data = b"" if msg.is_remote_frame else bytes(msg.data[:msg.dlc])
+    return FRAME_RECORD.pack(msg.arbitration_id, flags, msg.dlc if msg.is_remote_frame else len(data), data)
+
+
+def _pending(bus: can.BusABC) -> list[can.Message]:
+    """Every frame waiting on a Bus, oldest first (one call on the lockstep bus)."""
+    drain = getattr(bus, "drain", None)
+    if drain is not None:
+        return drain()
+    out = []
+    while (msg := bus.recv(timeout=0)) is not None:
+        out.append(msg)
+    return out
+
+
+class PackCache:
+    """Packed records of the frames in flight, so a frame that several nodes receive (the
+    lockstep bus hands them one shared Message) is packed once. Entries hold the Message,
+    so its id() cannot be reused while cached; rotate() once a tick drops the frames of the
+    tick before the last, which every node has taken by then."""
+
+    def __init__(self) -> None:
+        self._cur: dict[int, tuple[can.Message, bytes]] = {}
+        self._prev: dict[int, tuple[can.Message, bytes]] = {}
+
+    def put(self, msg: can.Message, packed: bytes) -> None:
+        self._cur[id(msg)] = (msg, packed)
+
+    def get(self, msg: can.Message) -> bytes:
+        hit = self._prev.get(id(msg)) or self._cur.get(id(msg))
+        if hit is not None and hit[0] is msg:
+            return hit[1]
+        return _pack(msg)
+
+    def rotate(self) -> None:
+        self._prev, self._cur = self._cur, {}
+
+
 class NodeBus:
     """A firmware leg node on its own Bus."""
 
-    def __init__(self, node: LegNode, bus: can.BusABC):
+    def __init__(self, node: LegNode, bus: can.BusABC, cache: Optional[PackCache] = None):
         self.node, self.bus = node, bus
+        self.cache = cache
         self.pending: list[tuple[int, bytes]] = []
         self.sent = 0
+        self.out: list[int] = [0] * 10  # the last wn_host_step output words
 
     def receive_all(self, now_ms: int) -> int:
-        n = 0
-        while (msg := self.bus.recv(timeout=0)) is not None:
-            flags = (1 if msg.is_extended_id else 0) | (2 if msg.is_remote_frame else 0)
-            data = bytes(msg.data[:msg.dlc]) if not msg.is_remote_frame else b"\0" * msg.dlc
-            self.node.receive(msg.arbitration_id, data, now_ms, flags)
-            n += 1
-        return n
+        msgs = _pending(self.bus)
+        if msgs:
+            pack = self.cache.get if self.cache is not None else _pack
+            self.node.receive_packed(b"".join([pack(m) for m in msgs]), len(msgs), now_ms)
+        return len(msgs)
 
     def step(self, now_ms: int, joint_angles: Sequence[float], ground_contact: bool) -> list[float]:
         self.receive_all(now_ms)
-        q = self.node.step(now_ms, joint_angles, ground_contact)
-        self.pending = self.node.pop_tx()
-        return q
+        q = joint_angles
+        self.out, self.pending = self.node.step_packed(
+            now_ms, round(q[0] * 65536.0), round(q[1] * 65536.0), round(q[2] * 65536.0),
+            1 if ground_contact else 0)
+        o = self.out
+        return [o[0] / 65536.0, o[1] / 65536.0, o[2] / 65536.0]
 
     def send_pending(self, now_ms: int) -> None:
         for can_id, data in self.pending:
-            self.bus.send(message(can_id, data, now_ms))
+            msg = message(can_id, data, now_ms)
+            if self.cache is not None:
+                self.cache.put(msg, FRAME_RECORD.pack(can_id, 0, len(data), data))
+            self.bus.send(msg)
             self.sent += 1
         self.pending = []
 
@@ -81,7 +127,9 @@ class Sniffer:
     """A separate Bus that records every frame; can.Logger writes it (.log = candump -L)."""
 
     def __init__(self, interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL,
-                 log_path: Optional[Path] = None, log_channel: Optional[str] = None, **kwargs):
+                 log_path: Optional[Path] = None, log_channel: Optional[str] = None,
+                 keep: bool = True, **kwargs):
+        self.keep = keep  # keep every frame in .frames (tests); a long run only logs
         self.bus = open_bus(interface, channel, **kwargs)
         self.frames: list[can.Message] = []
         self.logger = can.Logger(str(log_path)) if log_path else None
@@ -89,15 +137,16 @@ class Sniffer:
 
     def poll(self, now_ms: Optional[int] = None) -> list[can.Message]:
         """Take every frame pending; stamp it with now_ms (sim time) if given."""
-        got = []
-        while (msg := self.bus.recv(timeout=0)) is not None:
+        got = _pending(self.bus)
+        log = self.logger.on_message_received if self.logger else None
+        for msg in got:
             if now_ms is not None:
                 msg.timestamp = now_ms / 1000.0
             msg.channel = self.log_channel
-            got.append(msg)
-            if self.logger:
-                self.logger.on_message_received(msg)
-        self.frames.extend(got)
+            if log:
+                log(msg)
+        if self.keep:
+            self.frames.extend(got)
         return got
 
     def close(self) -> None:
@@ -141,10 +190,12 @@ class LegNetwork:
     def __init__(self, fw: Optional[Firmware] = None, interface: str = DEFAULT_INTERFACE,
                  channel: str = DEFAULT_CHANNEL, log_path: Optional[Path] = None,
                  legs: Iterable[str] = LEGS, now_ms: int = 0, log_channel: Optional[str] = None,
-                 **bus_kwargs):
+                 keep_frames: bool = True, **bus_kwargs):
         self.fw = fw or Firmware()
-        self.sniffer = Sniffer(interface, channel, log_path, log_channel, **bus_kwargs)
-        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs))
+        self.sniffer = Sniffer(interface, channel, log_path, log_channel, keep=keep_frames, **bus_kwargs)
+        self.cache = PackCache()
+        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs),
+                                   self.cache)
                       for leg in legs}
         self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
         self.silenced: set[str] = set()
@@ -160,6 +211,7 @@ class LegNetwork:
                 nb.send_pending(now_ms)
         self.body.maybe_send_command(now_ms, walk, speed)  # heard by the legs next tick
         self.sniffer.poll(now_ms)
+        self.cache.rotate()
         return targets
 
     def close(self) -> None:

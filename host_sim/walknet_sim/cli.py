@@ -79,12 +79,40 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sc = _scenario_from_args(args)
     summary = run_scenario(sc, args.out, progress=not args.no_progress)
-    print(json.dumps(summary, indent=2, sort_keys=True))
+    print(format_summary(summary))
     print(f"\nrun directory: {args.out}")
-    for name in ("gait.png", "positions.png", "frames.png", "walk.gif"):
+    for name in ("summary.json", "trace.csv", "can.log", "gait.png", "positions.png", "frames.png",
+                 "walk.gif", "walk.mp4"):
         if (args.out / name).exists():
             print(f"  {args.out / name}")
-    return 0
+    return 1 if summary.get("error") else 0
+
+
+def _f(v, fmt="{:.3f}") -> str:
+    return "-" if v is None else fmt.format(v)
+
+
+def format_summary(s: dict) -> str:
+    """The figures a researcher looks at first; summary.json has all of them."""
+    g = s.get("gait_fractions") or {}
+    lines = [
+        f"simulated {s['sim_time_s']:.1f} s in {s['wall_time_s']:.1f} s "
+        f"({_f(s.get('real_time_factor'), '{:.1f}')}x real time); terrain {s.get('terrain')}, "
+        f"start {s.get('start')}",
+        f"speed command {s['speed_command_mps']:.3f} m/s (supported {s['speed_range_mps'][0]:.2f}"
+        f"..{s['speed_range_mps'][1]:.2f}), mean body speed {_f(s.get('mean_body_speed_mps'))} m/s, "
+        f"distance {_f(s.get('body_distance_m'))} m",
+        "gait: " + "  ".join(f"{k} {100 * v:.0f}%" for k, v in g.items())
+        + f"   tripod coordination strength {_f(s.get('tripod_coordination_strength'), '{:.2f}')}",
+        f"swing {_f(s.get('mean_swing_duration_s'))} s, stance {_f(s.get('mean_stance_duration_s'))} s "
+        f"(means over legs); steps per leg "
+        + " ".join(f"{k}:{v}" for k, v in (s.get("steps_per_leg") or {}).items()),
+        f"falls {s['falls']}, largest joint separation {1000 * s['max_joint_separation_m']:.1f} mm, "
+        f"{s['frames_on_bus']} frames on the bus ({100 * s['bus_load_500k']:.1f} % of 500 kbit/s)",
+    ]
+    if s.get("error"):
+        lines.append(f"THE RUN FAILED: {s['error']} (logs up to the failure are kept)")
+    return "\n".join(lines)
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:

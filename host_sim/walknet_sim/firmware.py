@@ -20,6 +20,7 @@ happen here and only here.
 from __future__ import annotations
 
 import os
+import struct
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -76,6 +77,16 @@ def _cdef_text() -> str:
     if CDEF_CACHE.exists() and CDEF_CACHE.stat().st_mtime >= newest:
         return CDEF_CACHE.read_text()
     return make_cdef()
+
+
+FRAME_RECORD = struct.Struct("<IBBxx8s")
+"""A frame as host_api.h packs it: id, flags, dlc, 2 bytes padding, 8 data bytes."""
+OUT_WORDS = 10
+TX_MAX = 8
+
+
+def pack_frame(can_id: int, flags: int, data: bytes) -> bytes:
+    return FRAME_RECORD.pack(can_id, flags, len(data), data)
 
 
 @dataclass
@@ -148,6 +159,8 @@ class LegNode:
         self.node = self.ffi.new("wn_node_t *")
         self._frame = self.ffi.new("wn_can_frame_t *")
         self._sensors = self.ffi.new("wn_sensors_t *")
+        self._out = self.ffi.new("int32_t[]", OUT_WORDS)
+        self._tx = self.ffi.new("uint8_t[]", TX_MAX * FRAME_RECORD.size)
         self.lib.wn_node_init(self.node, self.cfg, now_ms & 0xFFFFFFFF)
 
     # -- frames -------------------------------------------------------------------------
@@ -160,6 +173,27 @@ class LegNode:
         for i in range(8):
             f.data[i] = data[i] if i < len(data) else 0
         return self.lib.wn_node_receive(self.node, now_ms & 0xFFFFFFFF, f)
+
+    def receive_packed(self, buf: bytes, count: int, now_ms: int) -> int:
+        """Feed count frames packed as FRAME_RECORD records in one call (the simulator's
+        fast path); returns how many were accepted."""
+        return self.lib.wn_host_receive_packed(self.node, now_ms & 0xFFFFFFFF, buf, count)
+
+    def step_packed(self, now_ms: int, q0: int, q1: int, q2: int, gc: int) -> tuple[list[int], list[tuple[int, bytes]]]:
+        """One tick with Q16 joint angles: returns the output words (wn_host_step: joint
+        targets, swing, ground contact, foot x, foot z, PEP, AEP, estop; Q16 raw) and the
+        frames to send as (id, data)."""
+        n = self.lib.wn_host_step(self.node, now_ms & 0xFFFFFFFF, q0, q1, q2, gc, self._out,
+                                  self._tx, TX_MAX)
+        out = self.ffi.unpack(self._out, OUT_WORDS)
+        if not n:
+            return out, []
+        raw = self.ffi.buffer(self._tx, n * FRAME_RECORD.size)[:]
+        frames = []
+        for k in range(n):
+            can_id, _flags, dlc, data = FRAME_RECORD.unpack_from(raw, k * FRAME_RECORD.size)
+            frames.append((can_id, data[:dlc]))
+        return out, frames
 
     def pop_tx(self) -> list[tuple[int, bytes]]:
         out = []

@@ -87,6 +87,29 @@ class TraceWriter:
             if leg in rows_by_leg:
                 self.write_row(rows_by_leg[leg], t_s=t_s, leg=leg)
 
+    def write_block(self, block, legs: Sequence[str] = LEGS) -> None:
+        """Many rows at once from a numeric array (rows x columns, in self.columns order,
+        the leg column holding an index into `legs`): the same text as write_row, made
+        with one format string per row so that a long run is not slowed down by it."""
+        fmt_cells = []
+        for c in self.columns:
+            fmt_cells.append("%s" if c in STR_COLUMNS else "%d" if c in INT_COLUMNS else
+                             "%." + str(FLOAT_DECIMALS) + "f")
+        fmt = ",".join(fmt_cells)
+        leg_col = [i for i, c in enumerate(self.columns) if c in STR_COLUMNS]
+        neg0 = "-0." + "0" * FLOAT_DECIMALS  # a rounded negative zero: written as 0.000000
+        pos0 = neg0[1:]
+        lines = []
+        for row in block.tolist():
+            for i in leg_col:
+                row[i] = legs[int(row[i])]
+            line = fmt % tuple(row)
+            if neg0 in line:
+                line = ",".join(pos0 if c == neg0 else c for c in line.split(","))
+            lines.append(line + "\n")
+        self._f.write("".join(lines))
+        self.rows += len(lines)
+
     def close(self) -> None:
         if not self._f.closed:
             self._f.close()

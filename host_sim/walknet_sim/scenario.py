@@ -21,7 +21,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     hz = 1000                 # physics steps per second
     substeps = 4              # Box2D sub-steps per physics step
     [bus]
-    interface = "virtual"     # any python-can interface
+    interface = "walknet-sim" # any python-can interface: walknet-sim (lockstep, fast), virtual, ...
     channel = "walknet"       # channel name
     [[perturbation]]          # hold one leg's joints (its servos ignore the controller)
     leg = "R2"
@@ -75,7 +75,7 @@ class Physics:
 
 @dataclass
 class Bus:
-    interface: str = "virtual"
+    interface: str = "walknet-sim"
     channel: str = "walknet"
 
 

@@ -122,7 +122,8 @@ class Run:
         physics = replace(PhysicsParams(), rate_hz=sc.physics.hz, substeps=sc.physics.substeps)
         self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0)
         self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
-                              log_path=self.out / "can.log", log_channel="vcan0")
+                              log_path=self.out / "can.log", log_channel="vcan0",
+                              keep_frames=False)
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
 
     def _perturbed(self, t: float) -> list[int]:
@@ -132,6 +133,9 @@ class Run:
         sc, plant, net = self.sc, self.plant, self.net
         held: dict[int, np.ndarray] = {}
         rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
+        rows[:, :, 1] = np.arange(6)  # the leg column: an index into LEGS
+        nodebuses = [net.nodes[leg] for leg in LEGS]
+        perturbations = bool(sc.perturbation)
         buffered = 0
         bar = None
         if progress:
@@ -148,26 +152,29 @@ class Run:
                     t = k * self.period_s
                     now_ms = k * self.period_ms
                     q = plant.joint_angles()
-                    gc = plant.ground_contact()
-                    sensors = {leg: (q[i], bool(gc[i])) for i, leg in enumerate(LEGS)}
-                    targets = net.tick(now_ms, sensors, walk=True, speed=sc.speed_mps)
-                    tq = np.array([targets[leg] for leg in LEGS])
-                    # A perturbation holds a leg's servos where they are: the controller
-                    # keeps commanding, the leg does not follow (Fig 7a).
-                    for i in self._perturbed(t):
-                        held.setdefault(i, q[i].copy())
-                        tq[i] = held[i]
-                    for i in list(held):
-                        if i not in self._perturbed(t):
+                    gc = plant.ground_contact().tolist()
+                    ql = q.tolist()
+                    sensors = {leg: (ql[i], gc[i]) for i, leg in enumerate(LEGS)}
+                    net.tick(now_ms, sensors, walk=True, speed=sc.speed_mps)
+                    # out words of wn_host_step: targets 0..2, swing, gc, foot x, z, PEP, AEP (Q16)
+                    out = np.array([nb.out for nb in nodebuses], dtype=np.float64)
+                    tq = out[:, 0:3] / 65536.0
+                    if perturbations:
+                        # A perturbation holds a leg's servos where they are: the controller
+                        # keeps commanding, the leg does not follow (Fig 7a).
+                        active = self._perturbed(t)
+                        for i in active:
+                            held.setdefault(i, q[i].copy())
+                            tq[i] = held[i]
+                        for i in [i for i in held if i not in active]:
                             del held[i]
-                    bx, bz, pitch = plant.body_pose()
                     r = rows[buffered]
-                    for i, node in enumerate(self.nodes):
-                        own = node.node.out.own
-                        r[i, :] = (t, i, own.swing, own.ground_contact, own.foot_x / 65536.0,
-                                   own.foot_z / 65536.0, own.pep_x / 65536.0,
-                                   node.node.out.aep_x / 65536.0, bx, bz, pitch,
-                                   q[i, 0], q[i, 1], q[i, 2], tq[i, 0], tq[i, 1], tq[i, 2])
+                    r[:, 0] = t
+                    r[:, 2:4] = out[:, 3:5]
+                    r[:, 4:8] = out[:, 5:9] / 65536.0
+                    r[:, 8:11] = plant.body_pose()
+                    r[:, 11:14] = q
+                    r[:, 14:17] = tq
                     buffered += 1
                     if buffered == TRACE_FLUSH_TICKS:
                         self._flush(trace, rows, buffered)
@@ -189,11 +196,8 @@ class Run:
 
     @staticmethod
     def _flush(trace: recorder.TraceWriter, rows: np.ndarray, n: int) -> None:
-        cols = recorder.TRACE_COLUMNS
-        for k in range(n):
-            for i in range(6):
-                r = rows[k, i]
-                trace.write_row({c: (LEGS[int(r[1])] if c == "leg" else r[j]) for j, c in enumerate(cols)})
+        if n:
+            trace.write_block(rows[:n].reshape(n * 6, rows.shape[2]))
 
     def _finish(self, wall_s: float, error: Optional[str]) -> dict[str, Any]:
         sc = self.sc

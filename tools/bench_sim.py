@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Benchmark of the simulator: real-time factor of the default scenario and the cost of
+the harness over the physics alone, measured in one process.
+
+    bench_sim.py OUT.json [--duration S] [--repeat N]
+
+real_time_factor: simulated time / wall time of the default scenario (flat, 0.12 m/s, six
+firmware nodes on the lockstep bus, can.log and trace.csv written, no pictures, no video).
+harness_over_physics: wall time of that run / wall time of stepping the same world (same
+plant, same start) for the same number of ticks with constant joint targets and no
+controller. Each figure is the best of N repeats (the least disturbed by other load).
+Targets (docs/simulator.md): real_time_factor >= 20, harness_over_physics <= 1.5.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from walknet_sim import scenario
+from walknet_sim.simulation import Run
+
+
+def physics_only(run: Run) -> float:
+    plant, n, dt = run.plant, run.n_ticks, run.period_s
+    q = plant.joint_angles()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        plant.set_targets(q)
+        plant.step(dt)
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    sc = scenario.from_dict({"duration_s": args.duration, "output": {"video": False}})
+    full, phys = [], []
+    for _ in range(args.repeat):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = Run(sc, Path(tmp) / "full")
+            t0 = time.perf_counter()
+            summary = r.run()
+            full.append(time.perf_counter() - t0)
+            r.plant.close()
+            r2 = Run(sc, Path(tmp) / "physics")
+            r2.net.close()
+            phys.append(physics_only(r2))
+            r2.plant.close()
+    result = {
+        "scenario": "default (flat, 0.12 m/s, default start)",
+        "sim_time_s": args.duration,
+        "repeats": args.repeat,
+        "full_run_wall_s": min(full),
+        "physics_only_wall_s": min(phys),
+        "real_time_factor": args.duration / min(full),
+        "physics_real_time_factor": args.duration / min(phys),
+        "harness_over_physics": min(full) / min(phys),
+        "falls": summary["falls"],
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+    for k in ("real_time_factor", "harness_over_physics", "physics_real_time_factor",
+              "full_run_wall_s", "physics_only_wall_s"):
+        print(f"{k:26s} {result[k]:.3f}")
+    print(f"written {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
