@@ -1,0 +1,110 @@
+"""walknet-sim as a user types it: run, analyze, sniff, and the errors a typo gets."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from walknet_sim import cli, scenario
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "walknet_sim.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "run"
+    p = _cli("run", "--speed", "0.2", "--duration", "4", "--start", "random", "--start-seed", "2",
+             "--out", str(out), "--no-progress")
+    assert p.returncode == 0, p.stderr
+    assert "mean body speed" in p.stdout and str(out / "gait.png") in p.stdout
+    return out
+
+
+def test_run_writes_the_run_directory(short_run):
+    for name in ("can.log", "trace.csv", "summary.json", "robot.json", "terrain.json",
+                 "gait.png", "positions.png", "frames.png", "walk.gif"):
+        assert (short_run / name).stat().st_size > 0, name
+    s = json.loads((short_run / "summary.json").read_text())
+    for key in ("sim_time_s", "wall_time_s", "speed_command_mps", "speed_range_mps", "body_distance_m",
+                "mean_body_speed_mps", "falls", "steps_per_leg", "swing_duration_s",
+                "stance_duration_s", "gait_fractions", "tripod_coordination_strength",
+                "max_joint_separation_m", "frames_on_bus", "bus_load_500k"):
+        assert key in s, key
+    assert s["speed_command_mps"] == 0.2 and s["start"] == "random"
+    assert set(s["gait_fractions"]) == {"tripod", "tetrapod", "wave", "all_down", "other"}
+    header = (short_run / "trace.csv").read_text().splitlines()[0].split(",")
+    assert header[:11] == ["t_s", "leg", "swing", "ground_contact", "foot_x_m", "foot_z_m", "pep_m",
+                           "aep_m", "body_x_m", "body_z_m", "body_pitch_rad"]
+    # 4 s at 100 Hz, six legs, and every frame of every tick on the bus
+    assert len((short_run / "trace.csv").read_text().splitlines()) == 1 + 400 * 6
+    assert s["frames_on_bus"] >= 400 * 6
+
+
+def test_analyze_agrees_and_sniff_decodes(short_run):
+    p = _cli("analyze", str(short_run))
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert '"agree": true' in p.stdout
+    p = _cli("sniff", "--log", str(short_run / "can.log"), "--count", "20")
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert len(lines) == 20
+    assert any("LEG_STATE_L1" in ln and "SWING=" in ln and "FOOT_X=" in ln for ln in lines)
+    assert "20 frames, 0 not decodable" in p.stderr
+
+
+def test_sniff_counts_what_it_cannot_decode(tmp_path):
+    log = tmp_path / "bad.log"
+    log.write_text("(0.000000) vcan0 021#0228A0DD701E0000\n(0.010000) vcan0 6FF#00\n")
+    p = _cli("sniff", "--log", str(log))
+    assert p.returncode == 0
+    assert "unknown id" in p.stdout and "2 frames, 1 not decodable" in p.stderr
+
+
+def test_a_bad_flag_is_refused():
+    p = _cli("run", "--sped", "0.1")
+    assert p.returncode == 2 and "--sped" in p.stderr
+    p = _cli("run", "--terrain", "lava")
+    assert p.returncode == 2 and "lava" in p.stderr
+
+
+def test_a_bad_scenario_key_is_refused_by_name(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('speed_mps = 0.1\n[terrain]\nkind = "flat"\nhieght_m = 0.02\n')
+    p = _cli("run", "--scenario", str(bad), "--out", str(tmp_path / "x"))
+    assert p.returncode == 2
+    assert "terrain.hieght_m" in p.stderr
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("text,key", [
+    ("speed_mps = 'fast'\n", "speed_mps"),
+    ("duration_s = -1\n", "duration_s"),
+    ("[start]\nmode = 'sideways'\n", "start.mode"),
+    ("[physics]\nhz = 333\n", "physics.hz"),
+    ("[[perturbation]]\nleg = 'R4'\n", "perturbation[0].leg"),
+    ("colour = 'red'\n", "colour"),
+    ("speed_mps = \n", "scenario file"),
+])
+def test_scenario_errors_name_the_key(tmp_path, text, key):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(scenario.ScenarioError) as e:
+        scenario.load(f)
+    assert key in str(e.value)
+
+
+def test_flags_override_the_scenario_file(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('speed_mps = 0.05\nduration_s = 3.0\n[terrain]\nkind = "irregular"\nseed = 4\n')
+    args = cli._parser().parse_args(["run", "--scenario", str(f), "--speed", "0.2", "--no-video"])
+    sc = cli._scenario_from_args(args)
+    assert sc.speed_mps == 0.2 and sc.duration_s == 3.0
+    assert sc.terrain.kind == "irregular" and sc.terrain.seed == 4
+    assert sc.output.video is False

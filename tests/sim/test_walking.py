@@ -1,0 +1,179 @@
+"""Closed loop: the six unmodified firmware agents walk the Box2D body over the bus.
+
+These are the proofs of issue 4 and of the paper's section 3: the gait emerges from the
+local rules (tetrapod/wave when slow, tripod when fast), swing duration stays about
+constant while stance duration falls with speed, the body follows the speed command,
+nothing falls, the log alone tells the same story as the trace, and a run is
+reproducible byte for byte.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from walknet_sim import analysis, scenario
+from walknet_sim.simulation import SPEED_RANGE_MPS, analyze_run, run_scenario
+
+SLOW, MEDIUM, FAST = 0.05, 0.12, 0.25
+SETTLE_S = 10.0  # the start transient left out of the gait measures
+
+
+def _run(tmp: Path, name: str, **data) -> tuple[dict, Path]:
+    data.setdefault("output", {"video": False})
+    out = tmp / name
+    summary = run_scenario(scenario.from_dict(data), out, pictures=False)
+    assert summary["error"] is None
+    return summary, out
+
+
+@pytest.fixture(scope="module")
+def flat_runs(tmp_path_factory):
+    """60 s on flat ground at three speeds spread over the supported range."""
+    tmp = tmp_path_factory.mktemp("flat")
+    runs = {}
+    for v in (SLOW, MEDIUM, FAST):
+        summary, out = _run(tmp, f"v{v}", speed_mps=v, duration_s=60.0)
+        runs[v] = (summary, out, analysis.metrics_from_trace(out, skip_s=SETTLE_S))
+    return runs
+
+
+def test_speeds_span_the_supported_range():
+    lo, hi = SPEED_RANGE_MPS
+    assert lo <= SLOW < MEDIUM < FAST <= hi
+    assert SLOW - lo < 0.25 * (hi - lo) and hi - FAST < 0.25 * (hi - lo)
+
+
+@pytest.mark.parametrize("v", [SLOW, MEDIUM, FAST])
+def test_walks_sixty_seconds_without_a_fall(flat_runs, v):
+    summary, _, _ = flat_runs[v]
+    assert summary["sim_time_s"] == pytest.approx(60.0)
+    assert summary["falls"] == 0
+    assert all(n >= 10 for n in summary["steps_per_leg"].values())
+
+
+@pytest.mark.parametrize("v", [SLOW, MEDIUM, FAST])
+def test_body_speed_follows_the_command(flat_runs, v):
+    _, _, m = flat_runs[v]
+    assert m["mean_body_speed_mps"] == pytest.approx(v, rel=0.15)
+
+
+def test_slow_walking_is_tetrapod_or_wave(flat_runs):
+    g = flat_runs[SLOW][2]["gait_fractions"]
+    slow = g["tetrapod"] + g["wave"]
+    assert slow > 0.5
+    assert slow > 5 * g["tripod"]
+    assert slow > g["other"] and slow > g["all_down"]
+
+
+def test_fast_walking_is_tripod(flat_runs):
+    m = flat_runs[FAST][2]
+    g = m["gait_fractions"]
+    assert g["tripod"] > 0.6
+    assert g["tripod"] > max(v for k, v in g.items() if k != "tripod")
+    assert m["tripod_coordination_strength"] > 0.6
+    # contralateral neighbours alternate (phase 0.5) in a tripod
+    for pair, p in m["phase_contralateral"].items():
+        assert p["phase"] == pytest.approx(0.5, abs=0.1), pair
+
+
+def test_medium_speed_is_tetrapod(flat_runs):
+    g = flat_runs[MEDIUM][2]["gait_fractions"]
+    assert g["tetrapod"] > 0.5
+
+
+def test_swing_duration_constant_while_stance_duration_falls(flat_runs):
+    swing = [flat_runs[v][2]["mean_swing_duration_s"] for v in (SLOW, MEDIUM, FAST)]
+    stance = [flat_runs[v][2]["mean_stance_duration_s"] for v in (SLOW, MEDIUM, FAST)]
+    assert max(swing) / min(swing) < 1.25
+    assert stance[0] > stance[1] > stance[2]
+    assert stance[0] > 3 * stance[2]
+    # with a PEP threshold and a constant swing, period ~ Tsw + L / v (walknet-parameters.md)
+    duty = [flat_runs[v][2]["mean_duty_factor"] for v in (SLOW, MEDIUM, FAST)]
+    assert duty[0] > duty[1] > duty[2]
+
+
+def test_can_log_alone_agrees_with_the_trace(flat_runs):
+    _, out, _ = flat_runs[MEDIUM]
+    report = analyze_run(out)
+    assert report["agree"], report["disagreements"]
+    assert report["common_ticks"] >= 5990
+
+
+def test_same_arguments_give_a_byte_identical_can_log(tmp_path):
+    a, out_a = _run(tmp_path, "a", duration_s=5.0, start={"mode": "random", "seed": 7})
+    b, out_b = _run(tmp_path, "b", duration_s=5.0, start={"mode": "random", "seed": 7})
+    assert (out_a / "can.log").read_bytes() == (out_b / "can.log").read_bytes()
+    assert (out_a / "trace.csv").read_bytes() == (out_b / "trace.csv").read_bytes()
+    c, out_c = _run(tmp_path, "c", duration_s=5.0, start={"mode": "random", "seed": 8})
+    assert (out_a / "can.log").read_bytes() != (out_c / "can.log").read_bytes()
+
+
+def test_python_can_virtual_bus_gives_the_same_log(tmp_path):
+    """The lockstep bus is only faster: on python-can's own virtual interface the frames
+    and their order are the same."""
+    _, out_a = _run(tmp_path, "sim", duration_s=3.0)
+    _, out_b = _run(tmp_path, "virtual", duration_s=3.0, bus={"interface": "virtual"})
+    assert (out_a / "can.log").read_bytes() == (out_b / "can.log").read_bytes()
+
+
+@pytest.mark.parametrize("start,v,gait", [("same-x", FAST, "tripod"), ("random", FAST, "tripod"),
+                                          ("same-x", MEDIUM, "tetrapod")])
+def test_any_start_reaches_the_gait(tmp_path, start, v, gait):
+    """Fig 7b: contralateral legs starting at the same x (they reach their PEP together)
+    and random starts find the normal coordination after a few steps."""
+    _, out = _run(tmp_path, start, duration_s=25.0, speed_mps=v, start={"mode": start, "seed": 5})
+    m = analysis.metrics_from_trace(out, skip_s=SETTLE_S)
+    assert m["gait_fractions"][gait] > 0.5
+    for pair, p in m["phase_contralateral"].items():
+        assert 0.25 < p["phase"] < 0.75, pair  # alternating, not in phase
+
+
+def test_coordination_recovers_after_a_held_leg(tmp_path):
+    """Fig 7a: the right middle leg is held during its power stroke; the normal
+    coordination returns right after."""
+    base, out0 = _run(tmp_path, "free", duration_s=20.0, speed_mps=MEDIUM)
+    held, out1 = _run(tmp_path, "held", duration_s=20.0, speed_mps=MEDIUM,
+                      perturbation=[{"leg": "R2", "t_s": 8.0, "duration_s": 0.5}])
+    assert held["falls"] == 0
+    s1 = analysis.as_series(out1)
+    s0 = analysis.as_series(out0)
+    assert (s1.swing != s0.swing).any(), "the perturbation changed nothing"
+    after = analysis.metrics_from_series(s1.window(11.0, None))
+    assert after["gait_fractions"]["tetrapod"] > 0.5
+
+
+@pytest.mark.parametrize("terrain", [
+    {"kind": "irregular", "seed": 3, "amplitude_m": 0.01},
+    {"kind": "obstacle", "x_m": 0.5, "height_m": 0.03, "length_m": 0.15},
+    {"kind": "obstacle", "x_m": 0.5, "height_m": 0.03, "length_m": 0.15, "side": "left"},
+    {"kind": "step", "x_m": 0.5, "height_m": 0.02},
+])
+def test_walks_over_uneven_ground(tmp_path, terrain):
+    summary, _ = _run(tmp_path, terrain["kind"], duration_s=20.0, speed_mps=MEDIUM, terrain=terrain)
+    assert summary["falls"] == 0
+    assert summary["body_distance_m"] > 0.8 * MEDIUM * 20.0  # it got past the feature
+
+
+def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch):
+    from walknet_sim import plant as plant_mod
+
+    calls = {"n": 0}
+    step = plant_mod.Plant.step
+
+    def failing(self, dt):
+        calls["n"] += 1
+        if calls["n"] == 150:
+            raise RuntimeError("physics exploded")
+        step(self, dt)
+
+    monkeypatch.setattr(plant_mod.Plant, "step", failing)
+    out = tmp_path / "crash"
+    summary = run_scenario(scenario.from_dict({"duration_s": 5.0, "output": {"video": False}}), out,
+                           pictures=False)
+    assert "physics exploded" in summary["error"]
+    lines = (out / "trace.csv").read_text().splitlines()
+    assert len(lines) == 1 + 150 * 6  # header and every tick that ran
+    assert len((out / "can.log").read_text().splitlines()) > 100 * 6
+    assert (out / "summary.json").exists()
