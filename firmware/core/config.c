@@ -81,7 +81,10 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     c->r3_width = WN_Q16_MILLI(250);
     c->v_min_log = WN_Q16_MILLI(10);
 
-    cfg->mmc_iterations = 8;
+    /* 5: the closure places the tarsus exactly, so accuracy does not depend on the
+     * budget (docs/parts/mathkin.md); each iteration costs ~420 Cortex-M3 instructions.
+     * (4 changed the coxa choice enough to fail the Box2D left-obstacle test.) */
+    cfg->mmc_iterations = 5;
     cfg->mmc_tol = (wn_q16_t)13;            /* 0.2 mm = 13 LSB */
     cfg->stale_after_ms = 50;
 }

@@ -22,7 +22,8 @@
  * tau_high = 150 ms, dt = 10 ms (the continuous filter: 143 ms for a step).
  *
  * Q formats: signals Q15.16 in the unit of the input (m for rule 2); tau in Q16 ms,
- * dt in integer ms; the gain k = dt/tau is held as Q8.24 (see filter_gain).
+ * dt in integer ms; the gain k = dt/tau is held as Q8.24 (see filter_gain), memoised
+ * in the filter state per (tau, dt) so that a step costs no division (Cortex-M cost).
  * Differences are formed in 64 bits (x - y needs 33 bits at the edges of the Q range),
  * every result rounds to nearest (ties away from zero) and saturates. Rounding leaves
  * a dead band: y stops within 0.5 / k LSB of a constant x (2.5 LSB for k = 0.2).
@@ -40,6 +41,26 @@ static int64_t filter_gain(wn_q16_t tau_ms, uint16_t dt_ms)
     }
     /* dt * 2^40 / tau_q16, rounded: < 2^56. */
     return (((int64_t)dt_ms << 40) + (tau_ms / 2)) / tau_ms;
+}
+
+/* The memo starts as the gain of (tau 0, dt 0), which filter_gain gives as 1. */
+static void gain_init(wn_filter_gain_t *g)
+{
+    g->tau_ms = 0;
+    g->dt_ms = 0;
+    g->k = (int32_t)GAIN_ONE;
+}
+
+/* k for (tau, dt): the 64-bit divide of filter_gain (a library call on Cortex-M) only
+ * when tau or dt differ from the last call, i.e. once after init in normal use. */
+static int64_t gain_of(wn_filter_gain_t *g, wn_q16_t tau_ms, uint16_t dt_ms)
+{
+    if (g->tau_ms != tau_ms || g->dt_ms != dt_ms) {
+        g->tau_ms = tau_ms;
+        g->dt_ms = dt_ms;
+        g->k = (int32_t)filter_gain(tau_ms, dt_ms); /* <= 2^24 */
+    }
+    return (int64_t)g->k;
 }
 
 /* round(d * k / 2^24) for a 64-bit difference d (|d| < 2^33) and 0 <= k <= 2^24. */
@@ -62,11 +83,12 @@ static wn_q16_t first_order(wn_q16_t *state, wn_q16_t input, int64_t k)
 void wn_lowpass_init(wn_lowpass_t *f, wn_q16_t y0)
 {
     f->y = y0;
+    gain_init(&f->gain);
 }
 
 wn_q16_t wn_lowpass_step(wn_lowpass_t *f, wn_q16_t x, wn_q16_t tau_ms, uint16_t dt_ms)
 {
-    (void)first_order(&f->y, x, filter_gain(tau_ms, dt_ms));
+    (void)first_order(&f->y, x, gain_of(&f->gain, tau_ms, dt_ms));
     return f->y;
 }
 
@@ -76,13 +98,15 @@ void wn_bandpass_init(wn_bandpass_t *f)
     for (i = 0; i < 6; i++) {
         f->unit[i] = 0;
     }
+    gain_init(&f->gain_low);
+    gain_init(&f->gain_high);
 }
 
 wn_q16_t wn_bandpass_step(wn_bandpass_t *f, wn_q16_t x, wn_q16_t tau_low_ms, wn_q16_t tau_high_ms,
                           uint16_t dt_ms)
 {
-    const int64_t kl = filter_gain(tau_low_ms, dt_ms);
-    const int64_t kh = filter_gain(tau_high_ms, dt_ms);
+    const int64_t kl = gain_of(&f->gain_low, tau_low_ms, dt_ms);
+    const int64_t kh = gain_of(&f->gain_high, tau_high_ms, dt_ms);
     wn_q16_t *u = f->unit;
     u[0] = first_order(&u[1], x, kl);    /* low-pass 1 */
     u[2] = first_order(&u[3], u[1], kl); /* low-pass 2 */

@@ -13,8 +13,9 @@
  * Cost notes (Cortex-M): the hot paths of the controller (mul, add, sin/cos, atan2 for
  * inputs below 1.0) use only 32x32->64 multiplies, shifts and at most two 32-bit
  * divides. wn_div and wn_atan2 with an argument of 1.0 or more use a 64-bit divide,
- * which is a library call on Cortex-M0/M3 (fine where rare). wn_sqrt / wn_vnorm use a
- * bit-by-bit integer square root (no divide, 32 steps).
+ * which is a library call on Cortex-M0/M3 (fine where rare); wn_div with |b| < 1.0
+ * uses two 32-bit divides. wn_sqrt / wn_vnorm use Newton's integer square root with
+ * 32-bit divides below 2^32 and a bit-by-bit one (no divide, 32 steps) above.
  */
 #include "walknet/fixed.h"
 
@@ -189,8 +190,27 @@ static int64_t round_shift(int64_t v, unsigned shift)
     return -((-v + half) >> shift);
 }
 
-wn_q16_t wn_add(wn_q16_t a, wn_q16_t b) { return wn_sat32((int64_t)a + (int64_t)b); }
-wn_q16_t wn_sub(wn_q16_t a, wn_q16_t b) { return wn_sat32((int64_t)a - (int64_t)b); }
+/* Sum and difference in 32 bits (wrapping unsigned arithmetic, no 64-bit helper): the
+ * result overflowed exactly when its sign differs from the sign both operands share
+ * (sum), or from the sign of a where the signs of a and b differ (difference). The
+ * uint32 -> int32 conversion is modulo 2^32 in GCC (documented behaviour). */
+wn_q16_t wn_add(wn_q16_t a, wn_q16_t b)
+{
+    const int32_t s = (int32_t)((uint32_t)a + (uint32_t)b);
+    if (((a ^ s) & (b ^ s)) < 0) {
+        return a < 0 ? WN_Q16_MIN : WN_Q16_MAX;
+    }
+    return s;
+}
+
+wn_q16_t wn_sub(wn_q16_t a, wn_q16_t b)
+{
+    const int32_t s = (int32_t)((uint32_t)a - (uint32_t)b);
+    if (((a ^ b) & (a ^ s)) < 0) {
+        return a < 0 ? WN_Q16_MIN : WN_Q16_MAX;
+    }
+    return s;
+}
 wn_q16_t wn_neg(wn_q16_t a) { return wn_sat32(-(int64_t)a); }
 wn_q16_t wn_abs(wn_q16_t a) { return wn_sat32(a < 0 ? -(int64_t)a : (int64_t)a); }
 
@@ -210,7 +230,18 @@ wn_q16_t wn_div(wn_q16_t a, wn_q16_t b)
     neg = (a < 0) != (b < 0);
     num = (uint64_t)(a < 0 ? -(int64_t)a : (int64_t)a) << 16; /* <= 2^47 */
     den = (uint64_t)(b < 0 ? -(int64_t)b : (int64_t)b);
-    q = (num + (den >> 1)) / den; /* round half up on the magnitude = ties away from 0 */
+    num += den >> 1; /* round half up on the magnitude = ties away from 0 */
+    if (den <= 0xFFFFu) {
+        /* |b| < 1.0 (the usual case): num < 2^48 as two 16-bit digits of 32-bit
+         * divides, exact (hardware UDIV on Cortex-M3, no 64-bit library call) */
+        const uint32_t d = (uint32_t)den;
+        const uint32_t hi = (uint32_t)(num >> 16);
+        const uint32_t q1 = hi / d;
+        const uint32_t r1 = hi - q1 * d; /* < 2^16 */
+        q = ((uint64_t)q1 << 16) | (uint64_t)(((r1 << 16) | (uint32_t)(num & 0xFFFFu)) / d);
+    } else {
+        q = num / den;
+    }
     if (q > ((uint64_t)1 << 32)) {
         q = (uint64_t)1 << 32; /* anything beyond saturates anyway; keeps the cast safe */
     }
@@ -231,11 +262,57 @@ wn_q16_t wn_clamp(wn_q16_t x, wn_q16_t lo, wn_q16_t hi)
 wn_q16_t wn_min(wn_q16_t a, wn_q16_t b) { return a < b ? a : b; }
 wn_q16_t wn_max(wn_q16_t a, wn_q16_t b) { return a > b ? a : b; }
 
+/* floor(sqrt(n)) for n < 2^32 by Newton's iteration from above: x0 = 2^ceil(bits/2) >=
+ * sqrt(n), x <- (x + n/x) / 2 decreases strictly until it reaches floor(sqrt(n)). About
+ * five steps of one 32-bit divide each (hardware UDIV on Cortex-M3) instead of the 32
+ * rounds of the digit-by-digit loop. No overflow: x <= 2^16 and n/x <= x. */
+static uint32_t isqrt32_floor(uint32_t n)
+{
+    uint32_t x, y = n;
+    unsigned bits = 1; /* bit length of n by binary search (no clz builtin needed) */
+    if (n == 0u) {
+        return 0;
+    }
+    if (y >= 0x10000u) {
+        y >>= 16;
+        bits += 16u;
+    }
+    if (y >= 0x100u) {
+        y >>= 8;
+        bits += 8u;
+    }
+    if (y >= 0x10u) {
+        y >>= 4;
+        bits += 4u;
+    }
+    if (y >= 0x4u) {
+        y >>= 2;
+        bits += 2u;
+    }
+    if (y >= 0x2u) {
+        bits += 1u;
+    }
+    x = (uint32_t)1 << ((bits + 1u) / 2u);
+    y = (x + n / x) >> 1;
+    while (y < x) {
+        x = y;
+        y = (x + n / x) >> 1;
+    }
+    return x;
+}
+
 /* floor(sqrt(n)) digit by digit (no divide), then rounded to nearest:
- * (r + 1/2)^2 = r^2 + r + 1/4, so round up exactly when n - r^2 > r. */
+ * (r + 1/2)^2 = r^2 + r + 1/4, so round up exactly when n - r^2 > r.
+ * n < 2^32 (vector lengths below 1 m, the common case) takes the Newton path with
+ * the same result. */
 static uint64_t isqrt64_round(uint64_t n)
 {
     uint64_t rem = n, res = 0, bit = (uint64_t)1 << 62;
+    if (n <= 0xFFFFFFFFu) {
+        const uint32_t n32 = (uint32_t)n;
+        const uint32_t r = isqrt32_floor(n32);
+        return (uint64_t)r + (uint64_t)(n32 - r * r > r); /* r * r <= n < 2^32 */
+    }
     while (bit > rem) {
         bit >>= 2;
     }

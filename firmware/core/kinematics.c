@@ -43,6 +43,22 @@ static int64_t rshr64(int64_t v, unsigned n)
     return (v + ((int64_t)1 << (n - 1u)) - (int64_t)(v < 0)) >> n; /* as RSHR32 */
 }
 
+/* floor(len * 2^30 / n) for 0 <= len (a segment length), n > 0. With n < 2^16
+ * (vectors below 1 m) the 46-bit numerator is two 16-bit digits of 32-bit divides
+ * (hardware UDIV on Cortex-M3), the same quotient as the 64-bit divide it replaces. */
+static uint64_t udiv_len30(wn_q16_t len, wn_q16_t n)
+{
+    const uint64_t num = (uint64_t)(uint32_t)len << 30;
+    const uint32_t d = (uint32_t)n;
+    if (d <= 0xFFFFu && (uint32_t)len < 0x40000u) { /* num < 2^48: hi fits 32 bits */
+        const uint32_t hi = (uint32_t)(num >> 16);
+        const uint32_t q1 = hi / d;
+        const uint32_t r1 = hi - q1 * d; /* < 2^16 */
+        return ((uint64_t)q1 << 16) | (uint64_t)(((r1 << 16) | (uint32_t)(num & 0xFFFFu)) / d);
+    }
+    return num / d;
+}
+
 static wn_vec2_t vec(wn_q16_t x, wn_q16_t z)
 {
     wn_vec2_t v;
@@ -149,7 +165,7 @@ static wn_vec2_t rescale(wn_vec2_t v, const rescale_t *rs, int i, wn_q16_t len)
         if (n == 0) {
             return vec(len, 0);
         }
-        f30 = (int64_t)(((uint64_t)(uint32_t)len << 30) / (uint32_t)n); /* rare */
+        f30 = (int64_t)udiv_len30(len, n); /* rare */
         if (f30 > (int64_t)INT32_MAX) {
             f30 = INT32_MAX; /* |v| < len / 2: grow by 2 now, the next iteration goes on */
         }
@@ -220,7 +236,7 @@ static int two_segment(wn_vec2_t w, wn_q16_t a, wn_q16_t b, int sigma, wn_vec2_t
     }
     if (w2 > (uint64_t)(sum * sum) || w2 < (uint64_t)(dif * dif)) {
         const wn_q16_t n = wn_vnorm(w);
-        const int64_t f30 = (int64_t)(((uint64_t)(uint32_t)a << 30) / (uint32_t)(n > 0 ? n : 1));
+        const int64_t f30 = (int64_t)udiv_len30(a, n > 0 ? n : 1);
         const int64_t s30 = num > 0 ? f30 : -f30;
         *first = vec((wn_q16_t)rshr64((int64_t)w.x * s30, 30u),
                      (wn_q16_t)rshr64((int64_t)w.z * s30, 30u));

@@ -32,7 +32,9 @@ wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t 
                                wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x)
 {
     const uint16_t dt_ms = p->control_period_ms;
-    const wn_q16_t dt = wn_div(WN_Q16_INT(dt_ms), WN_Q16_INT(1000)); /* s */
+    /* dt in s: dt_ms / 1000 rounded, what wn_div(dt_ms, 1000) gives, in one 32-bit
+     * divide (dt_ms * 2^16 + 500 < 2^32 for every uint16 dt_ms) */
+    const wn_q16_t dt = (wn_q16_t)(((uint32_t)dt_ms * 65536u + 500u) / 1000u);
     const wn_q16_t k = wn_min(wn_mul(p->height_gain, dt), WN_Q16_ONE);
     const wn_q16_t lrs = wn_lowpass_step(&m->rs_lp, rs, p->lowpass_tau_ms, dt_ms);
     const wn_q16_t lps = wn_lowpass_step(&m->ps_lp, ps, p->lowpass_tau_ms, dt_ms);

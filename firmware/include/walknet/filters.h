@@ -15,8 +15,18 @@
 
 #include "walknet/fixed.h"
 
+/* Memo of the gain k = dt / tau (Q8.24, see filters.c) for the (tau, dt) it was computed
+ * for: the division runs only when a time constant or the period changes, not on every
+ * step. Set by the init functions; callers need not touch it. */
+typedef struct {
+    wn_q16_t tau_ms;
+    uint16_t dt_ms;
+    int32_t k;
+} wn_filter_gain_t;
+
 typedef struct {
     wn_q16_t y;
+    wn_filter_gain_t gain;
 } wn_lowpass_t;
 
 void wn_lowpass_init(wn_lowpass_t *f, wn_q16_t y0);
@@ -24,6 +34,7 @@ wn_q16_t wn_lowpass_step(wn_lowpass_t *f, wn_q16_t x, wn_q16_t tau_ms, uint16_t 
 
 typedef struct {
     wn_q16_t unit[6]; /* the six linear units of Fig 6 (see filters.c for their roles) */
+    wn_filter_gain_t gain_low, gain_high; /* memos of k_L and k_H */
 } wn_bandpass_t;
 
 void wn_bandpass_init(wn_bandpass_t *f);

@@ -72,7 +72,7 @@ def default_config(leg):
             "min_swing_ms": 100,
         },
         "coordination": coord,
-        "mmc_iterations": 8,
+        "mmc_iterations": 5,
         "mmc_tol": 13 / 65536.0,
         "stale_after_ms": 50,
     }
