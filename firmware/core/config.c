@@ -22,7 +22,6 @@ static const int32_t hip_x_milli[3] = {150, 0, -150};
 void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
 {
     const int seg = (int)leg % 3; /* 0 front, 1 middle, 2 hind */
-    const int right = (int)leg >= 3;
     wn_leg_geometry_t *g = &cfg->geometry;
     wn_movement_params_t *m = &cfg->movement;
     wn_coordination_params_t *c = &cfg->coordination;
@@ -47,10 +46,9 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     g->q_rest[2] = WN_Q16_MILLI(-2373);
 
     m->stance_height = WN_Q16_MILLI(110);
-    /* Right legs 1 mm more anterior: the one deliberate left/right asymmetry. A
-     * same-x start (Fig 7b) is otherwise exactly symmetric and, with every leg seeing
-     * the previous tick's states, would stay symmetric for ever. */
-    m->pep_x = WN_Q16_MILLI(right ? -39 : -40);
+    /* The same on both sides: left and right legs are built alike, and whatever
+     * breaks the symmetry of a same-x start (Fig 7b) comes from the world. */
+    m->pep_x = WN_Q16_MILLI(-40);
     m->aep_x = WN_Q16_MILLI(40);
     m->swing_height = WN_Q16_MILLI(40);
     m->swing_speed = WN_Q16_MILLI(350);

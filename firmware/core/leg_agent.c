@@ -13,11 +13,18 @@
  *              && time in return stroke >= min_swing_ms
  * Ground contact ends the return stroke, but only once the leg is over the AEP (or
  * lowering) and has swung for min_swing_ms: a foot still touching at lift-off must not
- * end the swing it just started. Units: m, rad, m/s, ms; Q16.
+ * end the swing it just started. A foot that has lowered to the end of its search
+ * (ground_search below stance level, GROUND_MISSED_TOL) without finding ground ends its
+ * return stroke too, so that a leg over a hole or beside an obstacle does not hang in the
+ * air for ever: the power stroke then carries it back to try again from its next swing.
+ * Units: m, rad, m/s, ms; Q16.
  */
 #include "walknet/agent.h"
 
 #include <string.h>
+
+/* How close to the bottom of its search a lowering foot counts as "no ground here", m. */
+#define GROUND_MISSED_TOL WN_Q16_MILLI(3)
 
 void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg)
 {
@@ -52,7 +59,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
     const int gc = sensors->ground_contact ? 1 : 0;
     const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
-    int swing, swing_now, pep_reached, aep_reached, transition, i;
+    int swing, swing_now, pep_reached, aep_reached, ground_missed, transition, i;
     wn_ms_t since;
     wn_vec2_t target;
 
@@ -66,7 +73,11 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
 
     swing = wn_state_net_in_return_stroke(&a->net);
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x;
-    aep_reached = swing && gc && (a->move.lowering || foot.x >= a->coord.aep_x) &&
+    ground_missed = a->move.lowering && !gc &&
+                    foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
+                                                   cfg->movement.ground_search)),
+                                     GROUND_MISSED_TOL);
+    aep_reached = swing && (ground_missed || (gc && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
                   (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
     wn_state_net_step(&a->net, pep_reached, aep_reached);
     swing_now = wn_state_net_in_return_stroke(&a->net);

@@ -223,8 +223,14 @@ static void print_result(const char *start, const result_t *r)
 
 /* Default start: a plain spread of start positions, no gait built in. */
 static const double START_DEFAULT[WN_LEG_COUNT] = {0.030, 0.000, -0.030, -0.010, 0.020, 0.000};
-/* Same-x: contralateral legs at the same x (Fig 7b). */
-static const double START_SAMEX[WN_LEG_COUNT] = {0.030, 0.000, -0.030, 0.030, 0.000, -0.030};
+/* Same-x: contralateral legs at the same x (Fig 7b), to within 2.5 mm. The ideal plant is
+ * perfectly symmetric and time is discrete, so an exactly symmetric start is a fixed point
+ * that only the world can break: two legs whose PEP crossings fall into the same 10 ms tick
+ * are indistinguishable to any rule. 2.5 mm is one tick of stance travel at the fastest
+ * speed (0.25 m/s); in the Box2D simulator an exactly symmetric start breaks by itself and
+ * the agents are the same on both sides. The test asks whether the rules turn this small
+ * difference into the normal alternation, as in Fig 7b. */
+static const double START_SAMEX[WN_LEG_COUNT] = {0.030, 0.000, -0.030, 0.0275, -0.0025, -0.0325};
 
 static void random_start(unsigned seed, double x[WN_LEG_COUNT])
 {

@@ -15,6 +15,7 @@ from . import movement as _move
 from . import state_net as _sn
 
 MS_SINCE_TOUCHDOWN_MAX = 0xFFFF
+GROUND_MISSED_TOL = 0.003  # m, GROUND_MISSED_TOL of leg_agent.c
 
 # Which state net: wn_state_net_kind_t order.
 _KIND = {0: "excitatory", 1: "inhibitory", 2: "mixed"}
@@ -59,9 +60,7 @@ def default_config(leg):
         },
         "movement": {
             "stance_height": 0.110,
-            # Right legs 1 mm more anterior: the one deliberate left/right asymmetry,
-            # which breaks the exact symmetry of a same-x start (docs/parts/agent.md).
-            "pep_x": -L / 2 + (0.001 if leg >= 3 else 0.0),
+            "pep_x": -L / 2,
             "aep_x": L / 2,
             "swing_height": 0.040,
             "swing_speed": 0.350,
@@ -120,7 +119,10 @@ class Agent:
         pep_x, aep_x = self.coord.step(nb, v)
         swing = self.net.in_return_stroke()
         pep_reached = (not swing) and walk and foot[0] <= pep_x
-        aep_reached = (swing and gc and (self.move.lowering or foot[0] >= aep_x)
+        # a foot lowered to the end of its search without ground ends the return stroke
+        ground_missed = (self.move.lowering and not gc and
+                         foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
+        aep_reached = (swing and (ground_missed or (gc and (self.move.lowering or foot[0] >= aep_x)))
                        and now - self.liftoff_ms >= p["min_swing_ms"])
         self.net.step(bool(pep_reached), bool(aep_reached))
         swing_now = self.net.in_return_stroke()
