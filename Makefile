@@ -38,11 +38,13 @@ help:
 
 setup: $(VENV)/.stamp
 
-$(BUILD)/.debian-stamp: tools/setup-debian.sh
+# One stamp per checkout, not per build directory: apt and the .venv are shared by every BUILD.
+DEBIAN_STAMP := .setup-debian.stamp
+$(DEBIAN_STAMP): tools/setup-debian.sh
 	bash tools/setup-debian.sh
-	@mkdir -p $(BUILD) && touch $@
+	@touch $@
 
-$(VENV)/.stamp: requirements.txt $(BUILD)/.debian-stamp
+$(VENV)/.stamp: requirements.txt $(DEBIAN_STAMP)
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	$(VPY) -c 'import site, pathlib; pathlib.Path(site.getsitepackages()[0], "walknet_sim.pth").write_text(str(pathlib.Path("host_sim").resolve()) + "\n")'
@@ -71,7 +73,7 @@ $(BUILD)/host/libwalknet.so: $(HOST_OBJ) $(HOST_EXTRA_OBJ)
 
 host: $(BUILD)/host/libwalknet.a $(BUILD)/host/libwalknet.so
 
-$(BUILD)/tests/%: tests/%.c $(BUILD)/host/libwalknet.a $(wildcard tests/common/*.h) $(GEN_HEADERS) $(BUILD)/.debian-stamp
+$(BUILD)/tests/%: tests/%.c $(BUILD)/host/libwalknet.a $(wildcard tests/common/*.h) $(GEN_HEADERS) $(DEBIAN_STAMP)
 	@mkdir -p $(dir $@)
 	$(CC) $(TEST_CFLAGS) $< $(BUILD)/host/libwalknet.a -lcmocka -lm -o $@
 

@@ -57,12 +57,12 @@ $(ARM_CONF):
 	@mkdir -p $(dir $@) && rm -f $(ARM_DIR)/conf-*.stamp && touch $@
 
 define ARM_CPU_RULES
-$(ARM_DIR)/$(1)/obj/%.o: %.c $(ARM_HDRS) $(ARM_CONF) | $(BUILD)/.debian-stamp
+$(ARM_DIR)/$(1)/obj/%.o: %.c $(ARM_HDRS) $(ARM_CONF) | $(DEBIAN_STAMP)
 	@mkdir -p $$(dir $$@)
 	$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) $(ARM_CORE_CFLAGS) $(ARM_EXTRA_CFLAGS) -c $$< -o $$@
 
 # Negative control for the no-float check: deliberately uses float (no WN_CORE_BUILD).
-$(ARM_DIR)/$(1)/obj/canary/%.o: tests/qemu/%.c $(ARM_HDRS) | $(BUILD)/.debian-stamp
+$(ARM_DIR)/$(1)/obj/canary/%.o: tests/qemu/%.c $(ARM_HDRS) | $(DEBIAN_STAMP)
 	@mkdir -p $$(dir $$@)
 	$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) -c $$< -o $$@
 
@@ -159,7 +159,7 @@ arm-qemu: $(ARM_DIR)/host/runner.txt $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/run
 test-arm: arm-nofloat arm-qemu
 
 bench: bench-firmware
-bench-firmware: $(ARM_DIR)/cm3/walknet-runner.elf $(ARM_DIR)/host/walknet-runner \
+bench-firmware: $(ARM_DIR)/cm3/walknet-runner.elf $(ARM_DIR)/host/walknet-runner $(ARM_LIB_ELFS) \
 		$(ARM_DIR)/host/runner.txt $(ARM_DIR)/cm3/obj/firmware/port/qemu/sizeof_probe.o
 	@mkdir -p $(BUILD)/bench
 	$(PYTHON) tools/bench_firmware.py bench --build $(BUILD) --nm $(ARM_NM) --qemu $(QEMU_ARM) \

@@ -3,7 +3,7 @@
 # everything is already there. Runs apt-get as root (directly, or through sudo).
 set -euo pipefail
 pkgs=(build-essential gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev qemu-system-arm
-      python3 python3-venv python3-dev libffi-dev pkg-config)
+      python3 python3-venv python3-dev libffi-dev pkg-config can-utils)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -60,14 +60,18 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
 
     c->r1_ipsi = WN_Q16_MILLI(-60);        /* -0.75 L */
     c->r2_ipsi = WN_Q16_MILLI(500);
-    c->r2_contra = WN_Q16_MILLI(250);
+    /* 0.4 and rule 3 between the middle legs too: with 0.25 and no middle-leg rule 3
+     * (the public variants' choice) a same-x start at 0.16-0.18 m/s locked the front and
+     * middle pairs nearly in phase in the Box2D world (docs/firmware.md, tuning). */
+    c->r2_contra = WN_Q16_MILLI(400);
     c->bp_tau_low_ms = WN_Q16_INT(40);
     c->bp_tau_high_ms = WN_Q16_INT(120);
     c->r3_ipsi = WN_Q16_MILLI(30);          /* 0.375 L */
     c->r3_ipsi_start = WN_Q16_MILLI(500);
     c->r3_ipsi_log_v = WN_Q16_MILLI(250);
-    /* No contralateral rule 3 between the middle legs (as in every public variant). */
-    c->r3_contra = (seg == 1) ? 0 : WN_Q16_MILLI(30);
+    /* Section 2: "Influences (2) and (3) are also active between contralateral legs":
+     * every segment, the middle one included. */
+    c->r3_contra = WN_Q16_MILLI(30);
     c->r3_contra_start = WN_Q16_MILLI(500);
     c->r3_contra_v = WN_Q16_INT(2);
     c->r4_gain = WN_Q16_MILLI(125);

@@ -140,6 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as e:
         print(f"walknet-sim: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `walknet-sim sniff | head`: the reader has had enough
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

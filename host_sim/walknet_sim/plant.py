@@ -64,7 +64,7 @@ class Plant:
                  servo: Optional[ServoParams] = None,
                  physics: Optional[PhysicsParams] = None,
                  q_init: Optional[Sequence[Sequence[float]]] = None,
-                 body_x: float = 0.0):
+                 body_x: float = 0.0, joint_noise_rad: float = 0.0, noise_seed: int = 0):
         self.geometry = geometry or RobotGeometry()
         self.terrain = terrain or Terrain.flat()
         self.servo = servo or ServoParams()
@@ -154,6 +154,11 @@ class Plant:
         self.fallen = False
         self.max_joint_separation = 0.0
         self._contact = np.zeros(N_LEGS, dtype=bool)
+        # The joint sensors that the controller reads (not the servos' own loop) carry
+        # seeded Gaussian noise: a real encoder never reads two legs exactly alike, and
+        # without it a left/right symmetric start stays symmetric in this symmetric world.
+        self._noise = float(joint_noise_rad)
+        self._rng = np.random.default_rng(noise_seed)
         self._update_sensors()
 
     # ---- placement ---------------------------------------------------------
@@ -226,6 +231,8 @@ class Plant:
         pos = self._all.positions().astype(np.float64)
         r0 = self._all.rotations()[0]
         self._q = self._read_angles().reshape(N_LEGS, N_JOINTS)
+        if self._noise > 0.0:
+            self._q = self._q + self._rng.normal(0.0, self._noise, self._q.shape)
         self._pose = (float(pos[0, 0]), float(pos[0, 1]), math.atan2(r0[1], r0[0]))
         tips = self._tips.world_points(self._tip_local).astype(np.float64)
         self._feet = tips
@@ -253,7 +260,8 @@ class Plant:
         self.fallen = down
 
     def joint_angles(self) -> np.ndarray:
-        """6 x 3 joint angles, rad, firmware convention."""
+        """6 x 3 joint angles as the sensors read them (with their noise), rad, firmware
+        convention."""
         return self._q.copy()
 
     def ground_contact(self) -> np.ndarray:

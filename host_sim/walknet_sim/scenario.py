@@ -20,6 +20,9 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [physics]
     hz = 1000                 # physics steps per second
     substeps = 4              # Box2D sub-steps per physics step
+    [sensors]
+    joint_noise_rad = 0.0005  # seeded Gaussian noise of the joint sensors, rad (0 = exact)
+    seed = 1                  # noise generator
     [bus]
     interface = "walknet-sim" # any python-can interface: walknet-sim (lockstep, fast), virtual, ...
     channel = "walknet"       # channel name
@@ -74,6 +77,12 @@ class Physics:
 
 
 @dataclass
+class Sensors:
+    joint_noise_rad: float = 0.0005
+    seed: int = 1
+
+
+@dataclass
 class Bus:
     interface: str = "walknet-sim"
     channel: str = "walknet"
@@ -99,6 +108,7 @@ class Scenario:
     terrain: Terrain = field(default_factory=Terrain)
     start: Start = field(default_factory=Start)
     physics: Physics = field(default_factory=Physics)
+    sensors: Sensors = field(default_factory=Sensors)
     bus: Bus = field(default_factory=Bus)
     perturbation: list[Perturbation] = field(default_factory=list)
     output: Output = field(default_factory=Output)
@@ -109,7 +119,8 @@ class Scenario:
         return asdict(self)
 
 
-_TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "bus": Bus, "output": Output}
+_TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "sensors": Sensors, "bus": Bus,
+           "output": Output}
 
 
 def _check_type(key: str, value: Any, expected: Any) -> Any:
@@ -202,6 +213,8 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError(f"scenario key 'start.mode': one of {', '.join(START_MODES)}, got {sc.start.mode!r}")
     if not 100 <= sc.physics.hz <= 10000 or sc.physics.hz % 100:
         raise ScenarioError("scenario key 'physics.hz': a multiple of 100 from 100 to 10000 (the control rate is 100 Hz)")
+    if not 0.0 <= sc.sensors.joint_noise_rad <= 0.05:
+        raise ScenarioError("scenario key 'sensors.joint_noise_rad': from 0 to 0.05 rad")
     if not 1 <= sc.physics.substeps <= 16:
         raise ScenarioError("scenario key 'physics.substeps': from 1 to 16")
     for i, p in enumerate(sc.perturbation):

@@ -30,7 +30,7 @@ from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
 from .plant import PhysicsParams, Plant
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 from .start import start_postures
 from .terrain import Flat, Irregular, Obstacle, Step, Terrain
 
@@ -120,10 +120,16 @@ class Run:
         q0 = start_postures(sc.start.mode, sc.start.seed, self.geometry.legs, mv["pep_x"],
                             mv["aep_x"], mv["stance_height"])
         physics = replace(PhysicsParams(), rate_hz=sc.physics.hz, substeps=sc.physics.substeps)
-        self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0)
-        self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
-                              log_path=self.out / "can.log", log_channel="vcan0",
-                              keep_frames=False)
+        self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0,
+                           joint_noise_rad=sc.sensors.joint_noise_rad, noise_seed=sc.sensors.seed)
+        try:
+            self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
+                                  log_path=self.out / "can.log", log_channel="vcan0",
+                                  keep_frames=False)
+        except Exception as e:  # python-can raises many kinds for an interface it cannot open
+            self.plant.close()
+            raise ScenarioError(f"scenario key 'bus.interface': cannot open python-can interface "
+                                f"{sc.bus.interface!r} on channel {sc.bus.channel!r}: {e}") from e
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
 
     def _perturbed(self, t: float) -> list[int]:

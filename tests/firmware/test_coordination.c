@@ -236,8 +236,8 @@ static void test_rule3_speed_dependence(void **state)
     assert_true(fast.c.shift[2] > slow.c.shift[2]);
 }
 
-/* Contralateral rule 3: R1 in late stance moves L1's PEP forward; none between the
- * middle legs. */
+/* Contralateral rule 3: R1 in late stance moves L1's PEP forward, and R2 L2's (section 2:
+ * influence 3 acts between contralateral legs of every segment); a lifted sender has none. */
 static void test_rule3_contra(void **state)
 {
     wn_neighbour_table_t nb;
@@ -252,6 +252,9 @@ static void test_rule3_contra(void **state)
     run(&f, &nb, 1, V_MID);
     run(&m, &nb, 1, V_MID);
     assert_true(f.c.shift[2] > MM(10));
+    assert_true(m.c.shift[2] > MM(10));
+    nb.leg[WN_LEG_R2].state = swinging();
+    run(&m, &nb, 1, V_MID);
     assert_int_equal(m.c.shift[2], 0);
 }
 

@@ -108,3 +108,17 @@ def test_flags_override_the_scenario_file(tmp_path):
     assert sc.speed_mps == 0.2 and sc.duration_s == 3.0
     assert sc.terrain.kind == "irregular" and sc.terrain.seed == 4
     assert sc.output.video is False
+
+
+def test_can_log_reads_with_can_utils(short_run):
+    """can.log is candump -L text that the can-utils converters take as it is."""
+    import shutil
+
+    if shutil.which("log2asc") is None:
+        pytest.skip("can-utils (log2asc) not installed: tools/setup-debian.sh installs it")
+    p = subprocess.run(["log2asc", "-I", str(short_run / "can.log"), "vcan0"], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    frames = [ln for ln in p.stdout.splitlines() if " Rx " in ln]
+    assert len(frames) == len((short_run / "can.log").read_text().splitlines())
+    assert any(" 21 " in ln for ln in frames)  # LEG_STATE_L1 (id 0x021)

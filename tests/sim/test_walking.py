@@ -118,16 +118,26 @@ def test_python_can_virtual_bus_gives_the_same_log(tmp_path):
     assert (out_a / "can.log").read_bytes() == (out_b / "can.log").read_bytes()
 
 
-@pytest.mark.parametrize("start,v,gait", [("same-x", FAST, "tripod"), ("random", FAST, "tripod"),
-                                          ("same-x", MEDIUM, "tetrapod")])
-def test_any_start_reaches_the_gait(tmp_path, start, v, gait):
+@pytest.mark.parametrize("start,v", [("same-x", SLOW), ("same-x", MEDIUM), ("same-x", 0.16),
+                                     ("same-x", 0.20), ("same-x", FAST), ("random", 0.08),
+                                     ("random", FAST)])
+def test_any_start_reaches_the_gait(tmp_path, start, v):
     """Fig 7b: contralateral legs starting at the same x (they reach their PEP together)
-    and random starts find the normal coordination after a few steps."""
+    and random starts find the normal coordination after a few steps, at every speed:
+    contralateral neighbours alternate instead of stepping together, and the gait is
+    the one of its speed (slow: tetrapod/wave, fast: tripod, between: the two mixed)."""
     _, out = _run(tmp_path, start, duration_s=25.0, speed_mps=v, start={"mode": start, "seed": 5})
     m = analysis.metrics_from_trace(out, skip_s=SETTLE_S)
-    assert m["gait_fractions"][gait] > 0.5
+    g = m["gait_fractions"]
+    assert g["other"] < 0.1
     for pair, p in m["phase_contralateral"].items():
         assert 0.25 < p["phase"] < 0.75, pair  # alternating, not in phase
+    if v <= 0.08:
+        assert g["tetrapod"] + g["wave"] > 0.8
+    elif v >= FAST:
+        assert g["tripod"] > 0.6
+    else:
+        assert g["tetrapod"] + g["tripod"] > 0.6
 
 
 def test_coordination_recovers_after_a_held_leg(tmp_path):

@@ -29,13 +29,13 @@ def default_config(leg):
     coord = {
         "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
         "r2_ipsi": 0.500,           # gain on the rectified band-pass output
-        "r2_contra": 0.250,
+        "r2_contra": 0.400,
         "bp_tau_low_ms": 40.0,
         "bp_tau_high_ms": 120.0,
         "r3_ipsi": 0.030,           # largest forward shift, m
         "r3_ipsi_start": 0.500,     # stance fraction where the ramp starts at v_ref
         "r3_ipsi_log_v": 0.250,     # threshold falls by this per doubling of v
-        "r3_contra": 0.030 if seg != 1 else 0.0,
+        "r3_contra": 0.030,
         "r3_contra_start": 0.500,
         "r3_contra_v": 2.000,       # threshold falls by this per m/s
         "r3_width": 0.250,          # width of the NL ramp, stance fraction
