@@ -305,7 +305,7 @@ static uint32_t isqrt32_floor(uint32_t n)
  * (r + 1/2)^2 = r^2 + r + 1/4, so round up exactly when n - r^2 > r.
  * n < 2^32 (vector lengths below 1 m, the common case) takes the Newton path with
  * the same result. */
-static uint64_t isqrt64_round(uint64_t n)
+uint64_t wn_isqrt_u64(uint64_t n)
 {
     uint64_t rem = n, res = 0, bit = (uint64_t)1 << 62;
     if (n <= 0xFFFFFFFFu) {
@@ -337,7 +337,7 @@ wn_q16_t wn_sqrt(wn_q16_t a)
         return 0;
     }
     /* sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16) */
-    return wn_sat32((int64_t)isqrt64_round((uint64_t)a << 16));
+    return wn_sat32((int64_t)wn_isqrt_u64((uint64_t)a << 16));
 }
 
 /* Angle (Q16 rad, any value) to phase in 1/2^32 turn, modulo one turn. Computed on the
@@ -501,6 +501,6 @@ wn_q16_t wn_vnorm(wn_vec2_t a)
     /* raw |a| = sqrt(x^2 + z^2) in raw units; the sum is <= 2^63, exact in uint64. */
     const uint64_t x2 = (uint64_t)((int64_t)a.x * (int64_t)a.x);
     const uint64_t z2 = (uint64_t)((int64_t)a.z * (int64_t)a.z);
-    const uint64_t r = isqrt64_round(x2 + z2);
+    const uint64_t r = wn_isqrt_u64(x2 + z2);
     return r > (uint64_t)INT32_MAX ? WN_Q16_MAX : (wn_q16_t)r;
 }

@@ -250,21 +250,8 @@ static int two_segment(wn_vec2_t w, wn_q16_t a, wn_q16_t b, int sigma, wn_vec2_t
         v2 = (int64_t)1 << 36; /* degenerate (|w| -> 0 with a ~ b): keep the shift safe */
     }
     if (v2 > 0) {
-        /* sqrt of a Q27 number in Q27: isqrt(v2 * 2^27) via the Q16 helper's core */
-        uint64_t rem = (uint64_t)v2 << 27, res = 0, bit = (uint64_t)1 << 62;
-        while (bit > rem) {
-            bit >>= 2;
-        }
-        while (bit != 0u) {
-            if (rem >= res + bit) {
-                rem -= res + bit;
-                res = (res >> 1) + bit;
-            } else {
-                res >>= 1;
-            }
-            bit >>= 2;
-        }
-        v = (int64_t)(rem > res ? res + 1u : res);
+        /* sqrt of a Q27 number in Q27: round(sqrt(v2 * 2^27)) */
+        v = (int64_t)wn_isqrt_u64((uint64_t)v2 << 27);
     }
     if (sigma < 0) {
         v = -v;

@@ -18,8 +18,8 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     mode = "default"          # default | same-x | random
     seed = 1                  # random: start positions
     [physics]
-    hz = 1000                 # physics steps per second
-    substeps = 4              # Box2D sub-steps per physics step
+    hz = 500                  # physics steps per second (a multiple of 100)
+    substeps = 8              # Box2D sub-steps per physics step (a 4 kHz solver)
     [sensors]
     joint_noise_rad = 0.0005  # seeded Gaussian noise of the joint sensors, rad (0 = exact)
     seed = 1                  # noise generator
@@ -72,8 +72,8 @@ class Start:
 
 @dataclass
 class Physics:
-    hz: int = 1000
-    substeps: int = 4
+    hz: int = 500
+    substeps: int = 8
 
 
 @dataclass

@@ -12,6 +12,7 @@
 
 #include "walknet/node.h"
 #include "walknet_dbc.h"
+#include "can_frames.h"
 
 static wn_node_t node; /* large: keep it off the test's stack */
 
@@ -37,20 +38,6 @@ static wn_can_frame_t leg_state_frame(wn_leg_id_t leg, uint8_t alive, wn_q16_t f
     f.id = WN_CAN_ID(WN_CAN_FN_LEG_STATE, WN_NODE_ID_OF_LEG(leg));
     f.dlc = 8;
     wn_can_pack_leg_state(f.data, &s, alive);
-    return f;
-}
-
-static wn_can_frame_t body_frame(uint8_t walk, uint16_t speed_raw, uint8_t counter)
-{
-    wn_can_frame_t f;
-    struct walknet_dbc_body_command_t m;
-    memset(&f, 0, sizeof f);
-    m.walk = walk;
-    m.speed = speed_raw;
-    m.counter = counter;
-    f.id = WN_CAN_ID(WN_CAN_FN_BODY_COMMAND, WN_NODE_ID_BODY);
-    f.dlc = 3;
-    (void)walknet_dbc_body_command_pack(f.data, &m, 8);
     return f;
 }
 

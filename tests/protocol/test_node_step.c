@@ -12,6 +12,7 @@
 
 #include "walknet/node.h"
 #include "walknet_dbc.h"
+#include "can_frames.h"
 
 static wn_node_t node;
 static wn_sensors_t sensors;
@@ -48,20 +49,6 @@ static unsigned step_collect(wn_ms_t now, unsigned count[8], wn_can_frame_t *las
         sensors.joint_angle[i] = node.out.joint_target[i];
     }
     return n;
-}
-
-static wn_can_frame_t body_frame(uint8_t walk, uint16_t speed_raw, uint8_t counter)
-{
-    wn_can_frame_t f;
-    struct walknet_dbc_body_command_t m;
-    memset(&f, 0, sizeof f);
-    m.walk = walk;
-    m.speed = speed_raw;
-    m.counter = counter;
-    f.id = WN_CAN_ID(WN_CAN_FN_BODY_COMMAND, WN_NODE_ID_BODY);
-    f.dlc = 3;
-    (void)walknet_dbc_body_command_pack(f.data, &m, 8);
-    return f;
 }
 
 static void test_cycle_times(void **st)

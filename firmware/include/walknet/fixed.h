@@ -59,6 +59,9 @@ wn_q16_t wn_min(wn_q16_t a, wn_q16_t b);
 wn_q16_t wn_max(wn_q16_t a, wn_q16_t b);
 /* sqrt of a non-negative Q16 number (negative input gives 0). */
 wn_q16_t wn_sqrt(wn_q16_t a);
+/* round(sqrt(n)) of an unsigned 64-bit integer (exact; the raw helper behind wn_sqrt and
+ * wn_vnorm, for callers that keep more fraction bits than Q16). */
+uint64_t wn_isqrt_u64(uint64_t n);
 /* sin, cos of a Q16 angle in radians (any value; reduced internally); result Q16. */
 wn_q16_t wn_sin(wn_q16_t angle);
 wn_q16_t wn_cos(wn_q16_t angle);
