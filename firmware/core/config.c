@@ -6,8 +6,8 @@
  * milli-units, so no floating-point literal appears. L = aep_x - pep_x = 0.080 m is the
  * default step length; the coordination weights of
  * ../shared/reference/walknet-parameters.md are fractions of L and were scaled by it,
- * then tuned on tests/firmware/test_walk_kinematic.c (docs/parts/agent.md lists the
- * values and why). host_sim/walknet_sim/reference/agent.py holds the same numbers;
+ * then tuned on tests/firmware/test_walk_kinematic.c and in the Box2D simulator
+ * (docs/firmware.md lists every value, its unit and why). host_sim/walknet_sim/reference/agent.py holds the same numbers;
  * tests/firmware/test_agent.c checks that they agree.
  */
 #include "walknet/config.h"

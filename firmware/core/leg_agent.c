@@ -9,8 +9,8 @@
  * Sensory units (why the gating): the PEP unit fires only in power stroke and the AEP
  * unit only in return stroke, so a sensor held on does not push the net back.
  *   PEP unit = power stroke && walk && foot_x <= PEP
- *   AEP unit = return stroke && ground contact && (lowering || foot_x >= AEP)
- *              && time in return stroke >= min_swing_ms
+ *   AEP unit = return stroke && time in return stroke >= min_swing_ms &&
+ *              ((ground contact && (lowering || foot_x >= AEP)) || ground missed)
  * Ground contact ends the return stroke, but only once the leg is over the AEP (or
  * lowering) and has swung for min_swing_ms: a foot still touching at lift-off must not
  * end the swing it just started. A foot that has lowered to the end of its search

@@ -122,3 +122,12 @@ def test_can_log_reads_with_can_utils(short_run):
     frames = [ln for ln in p.stdout.splitlines() if " Rx " in ln]
     assert len(frames) == len((short_run / "can.log").read_text().splitlines())
     assert any(" 21 " in ln for ln in frames)  # LEG_STATE_L1 (id 0x021)
+
+
+def test_the_shipped_scenarios_are_valid():
+    """Every file in scenarios/ (the paper's figures) loads without a refused key."""
+    files = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
+    assert len(files) >= 4
+    for f in files:
+        sc = scenario.load(f)
+        assert sc.duration_s > 0, f
