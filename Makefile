@@ -44,12 +44,10 @@ $(DEBIAN_STAMP): tools/setup-debian.sh
 	bash tools/setup-debian.sh
 	@touch $@
 
-$(VENV)/.stamp: requirements.txt $(DEBIAN_STAMP)
+$(VENV)/.stamp: requirements.txt host_sim/pyproject.toml $(DEBIAN_STAMP)
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(VPY) -c 'import site, pathlib; pathlib.Path(site.getsitepackages()[0], "walknet_sim.pth").write_text(str(pathlib.Path("host_sim").resolve()) + "\n")'
-	printf '#!%s\nimport sys\nfrom walknet_sim.cli import main\nsys.exit(main())\n' "$$(cd $(VENV) && pwd)/bin/python" > $(VENV)/bin/walknet-sim
-	chmod +x $(VENV)/bin/walknet-sim
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e host_sim
 	@touch $@
 
 venv: $(VENV)/.stamp
@@ -82,7 +80,7 @@ test-c: $(TEST_BIN)
 	@fail=0; for t in $(TEST_BIN); do echo "== $$t"; $$t 2>&1 || fail=1; done; exit $$fail
 
 test-py: setup host
-	$(VPY) -m pytest -q tests
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) -m pytest -q tests
 
 test: setup
 	$(MAKE) test-c

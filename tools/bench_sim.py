@@ -7,8 +7,8 @@ the harness over the physics alone, measured in one process.
 real_time_factor: simulated time / wall time of the default scenario (flat, 0.12 m/s, six
 firmware nodes on the lockstep bus, can.log and trace.csv written, no pictures, no video).
 harness_over_physics: wall time of that run / wall time of stepping the same world (same
-plant, same start) for the same number of ticks with constant joint targets and no
-controller. Each figure is the best of N repeats (the least disturbed by other load).
+plant, same start) through the same joint targets, replayed open loop from the run's
+trace, with no controller, bus or logging (so both walk with the same contacts). Each figure is the best of N repeats (the least disturbed by other load).
 Targets (docs/simulator.md): real_time_factor >= 20, harness_over_physics <= 1.5.
 """
 
@@ -22,15 +22,18 @@ import tempfile
 import time
 from pathlib import Path
 
-from walknet_sim import scenario
+from walknet_sim import analysis, scenario
 from walknet_sim.simulation import Run
 
 
-def physics_only(run: Run) -> float:
-    plant, n, dt = run.plant, run.n_ticks, run.period_s
-    q = plant.joint_angles()
+def physics_only(run: Run, targets) -> float:
+    """Step the same world (same plant, same start) through the joint targets that the
+    controller gave in the full run, replayed open loop: the same walking contacts, no
+    controller, no bus, no logging."""
+    plant, dt = run.plant, run.period_s
+    per_tick = [targets[:, :, k] for k in range(targets.shape[2])]
     t0 = time.perf_counter()
-    for _ in range(n):
+    for q in per_tick:
         plant.set_targets(q)
         plant.step(dt)
     return time.perf_counter() - t0
@@ -51,9 +54,10 @@ def main() -> int:
             summary = r.run()
             full.append(time.perf_counter() - t0)
             r.plant.close()
+            targets = analysis.as_series(Path(tmp) / "full").q_target
             r2 = Run(sc, Path(tmp) / "physics")
             r2.net.close()
-            phys.append(physics_only(r2))
+            phys.append(physics_only(r2, targets))
             r2.plant.close()
     result = {
         "scenario": "default (flat, 0.12 m/s, default start)",

@@ -24,7 +24,26 @@ void wn_leg_movement_init(wn_leg_movement_t *m, wn_vec2_t foot, int in_return_st
     wn_lowpass_init(&m->rs_lp, in_return_stroke ? WN_Q16_ONE : 0);
     wn_lowpass_init(&m->ps_lp, in_return_stroke ? 0 : WN_Q16_ONE);
     m->target = foot;
+    m->x_sub = 0;
     m->lowering = 0;
+}
+
+/*
+ * x += vel * dt. The step is computed in Q32 (2^-32 m) and the part of the position
+ * below one Q16 LSB is carried to the next tick, so that a slow power stroke (0.03 m/s
+ * moves 19.66 LSB a tick) is not rounded to a faster or slower one tick after tick.
+ * dt in Q32 s without a divide by 1000 in 64 bits: dt_ms * 2^32 / 1000 =
+ * dt_ms * 4294967.296. dt is capped at 1 s and |vel| at 16 m/s so nothing overflows.
+ */
+static wn_q16_t integrate_x(wn_leg_movement_t *m, wn_q16_t x, wn_q16_t vel, uint16_t dt_ms)
+{
+    const uint32_t ms = dt_ms > 1000u ? 1000u : dt_ms;
+    const int64_t dt_q32 = (int64_t)ms * 4294967 + (int64_t)((ms * 296u + 500u) / 1000u);
+    const int64_t v16 = wn_clamp(vel, -WN_Q16_INT(16), WN_Q16_INT(16));
+    const int64_t step_q32 = (v16 * dt_q32 + ((int64_t)1 << 15)) >> 16;
+    const int64_t xq = (int64_t)x * 65536 + (int64_t)m->x_sub + step_q32;
+    m->x_sub = (uint16_t)(xq & 0xFFFF);
+    return wn_sat32(xq >> 16);
 }
 
 wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t *p,
@@ -43,18 +62,19 @@ wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t 
 
     if (transition) {
         m->target = foot;
+        m->x_sub = 0;
         m->lowering = 0;
     }
     t = m->target;
     if (!return_stroke) {
-        t.x = wn_sub(t.x, wn_mul(wn_mul(v, lps), dt));
+        t.x = integrate_x(m, t.x, wn_neg(wn_mul(v, lps)), dt_ms);
         zref = wn_neg(p->stance_height);
     } else {
         if (!m->lowering && t.x >= aep_x) {
             m->lowering = 1;
         }
         if (t.x < aep_x) {
-            t.x = wn_min(wn_add(t.x, wn_mul(wn_mul(p->swing_speed, lrs), dt)), aep_x);
+            t.x = wn_min(integrate_x(m, t.x, wn_mul(p->swing_speed, lrs), dt_ms), aep_x);
         }
         zref = m->lowering ? wn_neg(wn_add(p->stance_height, p->ground_search))
                            : wn_sub(p->swing_height, p->stance_height);

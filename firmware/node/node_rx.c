@@ -179,17 +179,20 @@ wn_rx_result_t wn_node_receive(wn_node_t *n, wn_ms_t now, const wn_can_frame_t *
         return drop(n, WN_DROP_UNKNOWN_ID);
     }
     dlc = wn_can_expected_dlc(f->id);
+    node = WN_CAN_ID_NODE(f->id);
+    fn = WN_CAN_ID_FN(f->id);
+    /* Any frame of the DBC that carries this leg's node id and was not sent by it is
+     * someone claiming to be this leg: counted as such, whatever the function, before
+     * the acceptance filter (which would only count it as filtered). */
+    if (dlc >= 0 && node == n->node_id) {
+        return drop(n, WN_DROP_OWN_ID);
+    }
     if (!wn_node_accepts(n, f->id)) {
         if (dlc < 0) {
             return drop(n, WN_DROP_UNKNOWN_ID);
         }
         n->filtered++;
         return WN_RX_FILTERED;
-    }
-    node = WN_CAN_ID_NODE(f->id);
-    fn = WN_CAN_ID_FN(f->id);
-    if (node == n->node_id) {
-        return drop(n, WN_DROP_OWN_ID);
     }
     if ((int)f->dlc != dlc) {
         return drop(n, WN_DROP_DLC);

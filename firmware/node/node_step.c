@@ -51,10 +51,16 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
     }
     wn_node_update_links(n, now);
     if (n->estop) {
+        /* Stopped: the joints hold, and what the leg broadcasts is what it senses now (the
+         * foot by direct kinematics, Fig 4b), not the state of the tick it stopped in, so
+         * that its neighbours see a leg that stands where it is. */
+        const wn_vec2_t foot = wn_dk_foot(&n->cfg.geometry, sensors->joint_angle);
         for (i = 0; i < WN_JOINTS; i++) {
             n->out.joint_target[i] = n->hold[i];
         }
         n->out.own.ground_contact = sensors->ground_contact;
+        n->out.own.foot_x = foot.x;
+        n->out.own.foot_z = foot.z;
     } else {
         if (!n->agent_ready) {
             wn_agent_init(&n->agent, &n->cfg);

@@ -28,23 +28,35 @@ DEFAULT_CHANNEL = "walknet"
 
 
 def open_bus(interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL, **kwargs) -> can.BusABC:
-    """One node's Bus. virtual: unbounded queue (a bounded one blocks the *sender*) and the
-    sender's timestamp kept."""
+    """One node's Bus, any python-can interface by name (the simulator's lockstep
+    "walknet-sim" is one of them). virtual: unbounded queue (a bounded one blocks the
+    *sender*) and the sender's timestamp (simulation time) kept."""
     if interface == "virtual":
         kwargs.setdefault("preserve_timestamps", True)
         kwargs.setdefault("receive_own_messages", False)
-    if interface == "walknet-sim":  # the simulator's lockstep interface, if present
-        from . import simbus
-        return simbus.open_bus(interface, channel, **kwargs)
     return can.Bus(interface=interface, channel=channel, **kwargs)
 
 
-def message(can_id: int, data: bytes, now_ms: int) -> can.Message:
-    return can.Message(arbitration_id=can_id, data=data, is_extended_id=False,
-                       timestamp=now_ms / 1000.0)
+class NodeFrame(can.Message):
+    """A python-can Message that also carries its packed record for the firmware's fast
+    path (host_api.h), made once by the sender: on the lockstep bus every receiver gets
+    this same object and feeds the record as it is. Any other Message (a foreign sender,
+    or the copies python-can's virtual bus makes) is packed on arrival instead."""
+
+    __slots__ = ("record",)
+
+
+def message(can_id: int, data: bytes, now_ms: int) -> NodeFrame:
+    msg = NodeFrame(arbitration_id=can_id, data=data, is_extended_id=False, timestamp=now_ms / 1000.0)
+    msg.record = FRAME_RECORD.pack(can_id, 0, len(data), data)
+    return msg
 
 
 def _pack(msg: can.Message) -> bytes:
+    """The packed record of a received frame (host_api.h layout)."""
+    record = getattr(msg, "record", None)
+    if record is not None:
+        return record
     flags = (1 if msg.is_extended_id else 0) | (2 if msg.is_remote_frame else 0)
     data = b"" if msg.is_remote_frame else bytes(msg.data[:msg.dlc])
     return FRAME_RECORD.pack(msg.arbitration_id, flags, msg.dlc if msg.is_remote_frame else len(data), data)
@@ -61,35 +73,11 @@ def _pending(bus: can.BusABC) -> list[can.Message]:
     return out
 
 
-class PackCache:
-    """Packed records of the frames in flight, so a frame that several nodes receive (the
-    lockstep bus hands them one shared Message) is packed once. Entries hold the Message,
-    so its id() cannot be reused while cached; rotate() once a tick drops the frames of the
-    tick before the last, which every node has taken by then."""
-
-    def __init__(self) -> None:
-        self._cur: dict[int, tuple[can.Message, bytes]] = {}
-        self._prev: dict[int, tuple[can.Message, bytes]] = {}
-
-    def put(self, msg: can.Message, packed: bytes) -> None:
-        self._cur[id(msg)] = (msg, packed)
-
-    def get(self, msg: can.Message) -> bytes:
-        hit = self._prev.get(id(msg)) or self._cur.get(id(msg))
-        if hit is not None and hit[0] is msg:
-            return hit[1]
-        return _pack(msg)
-
-    def rotate(self) -> None:
-        self._prev, self._cur = self._cur, {}
-
-
 class NodeBus:
     """A firmware leg node on its own Bus."""
 
-    def __init__(self, node: LegNode, bus: can.BusABC, cache: Optional[PackCache] = None):
+    def __init__(self, node: LegNode, bus: can.BusABC):
         self.node, self.bus = node, bus
-        self.cache = cache
         self.pending: list[tuple[int, bytes]] = []
         self.sent = 0
         self.out: list[int] = [0] * 10  # the last wn_host_step output words
@@ -97,8 +85,7 @@ class NodeBus:
     def receive_all(self, now_ms: int) -> int:
         msgs = _pending(self.bus)
         if msgs:
-            pack = self.cache.get if self.cache is not None else _pack
-            self.node.receive_packed(b"".join([pack(m) for m in msgs]), len(msgs), now_ms)
+            self.node.receive_packed(b"".join([_pack(m) for m in msgs]), len(msgs), now_ms)
         return len(msgs)
 
     def step(self, now_ms: int, joint_angles: Sequence[float], ground_contact: bool) -> list[float]:
@@ -112,10 +99,7 @@ class NodeBus:
 
     def send_pending(self, now_ms: int) -> None:
         for can_id, data in self.pending:
-            msg = message(can_id, data, now_ms)
-            if self.cache is not None:
-                self.cache.put(msg, FRAME_RECORD.pack(can_id, 0, len(data), data))
-            self.bus.send(msg)
+            self.bus.send(message(can_id, data, now_ms))
             self.sent += 1
         self.pending = []
 
@@ -130,6 +114,8 @@ class Sniffer:
                  log_path: Optional[Path] = None, log_channel: Optional[str] = None,
                  keep: bool = True, **kwargs):
         self.keep = keep  # keep every frame in .frames (tests); a long run only logs
+        self.count = 0    # frames seen, and their bits on the wire (worst-case stuffing)
+        self.bits = 0
         self.bus = open_bus(interface, channel, **kwargs)
         self.frames: list[can.Message] = []
         self.logger = can.Logger(str(log_path)) if log_path else None
@@ -139,7 +125,9 @@ class Sniffer:
         """Take every frame pending; stamp it with now_ms (sim time) if given."""
         got = _pending(self.bus)
         log = self.logger.on_message_received if self.logger else None
+        self.count += len(got)
         for msg in got:
+            self.bits += protocol.frame_bits(msg.dlc, extended=msg.is_extended_id)
             if now_ms is not None:
                 msg.timestamp = now_ms / 1000.0
             msg.channel = self.log_channel
@@ -193,9 +181,7 @@ class LegNetwork:
                  keep_frames: bool = True, **bus_kwargs):
         self.fw = fw or Firmware()
         self.sniffer = Sniffer(interface, channel, log_path, log_channel, keep=keep_frames, **bus_kwargs)
-        self.cache = PackCache()
-        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs),
-                                   self.cache)
+        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs))
                       for leg in legs}
         self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
         self.silenced: set[str] = set()
@@ -211,7 +197,6 @@ class LegNetwork:
                 nb.send_pending(now_ms)
         self.body.maybe_send_command(now_ms, walk, speed)  # heard by the legs next tick
         self.sniffer.poll(now_ms)
-        self.cache.rotate()
         return targets
 
     def close(self) -> None:

@@ -25,7 +25,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from . import analysis
+from . import analysis, protocol
 from .analysis import GaitSeries, TIME_DECIMALS
 from .paths import DBC_PATH
 from .recorder import LEGS
@@ -63,7 +63,7 @@ class LogStats:
     per_message: dict = field(default_factory=dict)
     alive_gaps: dict = field(default_factory=dict)       # leg -> frames lost by the ALIVE counter
     counter_gaps: int = 0                                # BODY_COMMAND COUNTER
-    bits: int = 0                                        # nominal bits on the wire, no stuffing
+    bits: int = 0                                        # bits on the wire, worst-case stuffing
     t_first: float | None = None
     t_last: float | None = None
 
@@ -143,18 +143,13 @@ def read_log(path: str | Path) -> tuple[list[Frame], LogStats]:
     return frames, stats
 
 
-def frame_bits(dlc: int, extended: bool = False) -> int:
-    """Nominal bits of a classic data frame including 3 bits of interframe space, no stuffing."""
-    return (67 if extended else 47) + 8 * dlc
-
-
 # ---------------------------------------------------------------------------------------------
 # Decoding into per-tick series
 # ---------------------------------------------------------------------------------------------
 
 def load_dbc(dbc_path: str | Path | None = None):
-    import cantools
-    return cantools.database.load_file(str(dbc_path or DBC_PATH))
+    """The DBC (protocol.load_dbc: one loader, cached, strict)."""
+    return protocol.load_dbc(Path(dbc_path) if dbc_path else None)
 
 
 @dataclass
@@ -183,7 +178,7 @@ def decode_log(frames: Iterable[Frame], stats: LogStats, db=None,
             stats.t_first = fr.t
         if stats.t_last is None or fr.t > stats.t_last:
             stats.t_last = fr.t
-        stats.bits += frame_bits(len(fr.data), fr.extended)
+        stats.bits += protocol.frame_bits(len(fr.data), extended=fr.extended)
         try:
             msg = db.get_message_by_frame_id(fr.can_id)
         except KeyError:

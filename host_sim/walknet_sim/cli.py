@@ -135,7 +135,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": cmd_run, "analyze": cmd_analyze, "sniff": cmd_sniff}[args.command](args)
     except scenario_mod.ScenarioError as e:
-        print(f"walknet-sim: {e}", file=sys.stderr)
+        msg = str(e)
+        for key, flag in scenario_mod.FLAGS.items():
+            if f"'{key}'" in msg:
+                msg += f" (set by {flag} or the scenario file)"
+                break
+        print(f"walknet-sim: {msg}", file=sys.stderr)
         return 2
     except FileNotFoundError as e:
         print(f"walknet-sim: {e}", file=sys.stderr)

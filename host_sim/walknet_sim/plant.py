@@ -13,7 +13,8 @@ Model (docs/parts/plant.md has every number and why):
 - sensors: joint angles in the firmware convention, ground contact per foot (Box2D
   touch events, i.e. within its 2 mm contact margin, or a short downward ray finding
   ground within contact_threshold of the foot's surface), body pose and velocities.
-Nothing random and one thread: identical inputs give bit-identical outputs.
+One thread, and the only randomness (the joint sensors' noise) from a seeded generator:
+identical inputs and seed give bit-identical outputs.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ class ServoParams:
 @dataclass(frozen=True)
 class PhysicsParams:
     rate_hz: int = 500                 # physics steps per second
-    substeps: int = 4                  # Box2D sub-steps per physics step (2 kHz solver)
+    substeps: int = 8                  # Box2D sub-steps per physics step (4 kHz solver)
     gravity: float = -9.81             # m/s^2
     contact_hertz: float = 240.0       # contact stiffness (Box2D default 30 lets feet sink)
     contact_damping_ratio: float = 10.0

@@ -57,9 +57,10 @@ def decode(frame_id: int, data: bytes, db=None, choices: bool = False) -> tuple[
     return msg.name, msg.decode(bytes(data), decode_choices=choices)
 
 
-def frame_bits(dlc: int, worst_case_stuffing: bool = True) -> int:
-    """Bits on the wire of one classic 11-bit data frame with dlc bytes, incl. interframe space."""
-    stuffed = 34 + 8 * dlc
+def frame_bits(dlc: int, worst_case_stuffing: bool = True, extended: bool = False) -> int:
+    """Bits on the wire of one classic data frame with dlc bytes (11-bit id, or 29-bit if
+    extended), incl. interframe space; worst-case stuffing of the stuffed part by default."""
+    stuffed = (54 if extended else 34) + 8 * dlc
     stuff = (stuffed - 1) // 4 if worst_case_stuffing else 0
     return stuffed + 13 + stuff
 

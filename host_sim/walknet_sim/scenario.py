@@ -43,7 +43,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
+from .geometry import LEG_NAMES as LEGS
+
+SPEED_MAX_MPS = 2.0
+"""The largest speed command BODY_COMMAND carries (SPEED in can_protocol/walknet.dbc)."""
+CONTROL_PERIOD_S = 0.01
+"""The firmware's control period (wn_config_t.movement.control_period_ms): the shortest run."""
+
+FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
+         "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
+         "bus.interface": "--bus-interface"}
+"""The command-line flag that sets each scenario key, so that an error can name both."""
 TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
 START_MODES = ("default", "same-x", "random")
 SIDES = ("left", "right", "both")
@@ -198,10 +208,12 @@ def load(path: str | Path) -> Scenario:
 
 def validate(sc: Scenario) -> None:
     """Refuse values that cannot be simulated, naming the key."""
-    if not sc.speed_mps >= 0.0:
-        raise ScenarioError(f"scenario key 'speed_mps': must be >= 0, got {sc.speed_mps}")
-    if not sc.duration_s > 0.0:
-        raise ScenarioError(f"scenario key 'duration_s': must be > 0, got {sc.duration_s}")
+    if not 0.0 <= sc.speed_mps <= SPEED_MAX_MPS:
+        raise ScenarioError(f"scenario key 'speed_mps': from 0 to {SPEED_MAX_MPS} m/s (what BODY_COMMAND "
+                            f"carries; the gait is tuned for 0.03..0.25), got {sc.speed_mps}")
+    if not sc.duration_s >= CONTROL_PERIOD_S:
+        raise ScenarioError(f"scenario key 'duration_s': at least one control tick ({CONTROL_PERIOD_S} s), "
+                            f"got {sc.duration_s}")
     if sc.terrain.kind not in TERRAIN_KINDS:
         raise ScenarioError(f"scenario key 'terrain.kind': one of {', '.join(TERRAIN_KINDS)}, got {sc.terrain.kind!r}")
     if sc.terrain.side not in SIDES:

@@ -8,8 +8,9 @@ of the others, in send order, no arbitration, no timing) but shares one immutabl
 Message among the receivers and keeps the sender's timestamp, which is the
 simulation time. Receivers must not mutate received messages.
 
-Open it with open_bus("walknet-sim", channel), which also opens any other
-python-can interface by name (can.Bus), so callers never special-case it.
+The package registers it as a python-can interface (entry point "can.interface" in
+host_sim/pyproject.toml), so can.Bus(interface="walknet-sim", channel=...) opens it like any
+other backend and python-can tools list it in can.VALID_INTERFACES.
 """
 
 from __future__ import annotations
@@ -69,13 +70,3 @@ class SimBus(BusABC):
                 if not self._peers:
                     _channels.pop(self._channel_name, None)
         super().shutdown()
-
-
-def open_bus(interface: str, channel: str, **kwargs: Any) -> BusABC:
-    """A python-can Bus on `channel`: this lockstep bus for "walknet-sim", else can.Bus(interface=...)."""
-    if interface == INTERFACE_NAME:
-        return SimBus(channel=channel, **kwargs)
-    if interface == "virtual":
-        # keep the simulation timestamps that the sender sets
-        kwargs.setdefault("preserve_timestamps", True)
-    return can.Bus(interface=interface, channel=channel, **kwargs)

@@ -15,6 +15,7 @@ but the frames on the bus.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import time
@@ -88,21 +89,6 @@ def _terrain_json(terrain: Terrain, x_lo: float, x_hi: float) -> dict:
                        for i, leg in enumerate(LEGS)}}
 
 
-def log_bus_load(path: Path, duration_s: float, bitrate: int = 500_000) -> tuple[int, float]:
-    """Frames in a candump -L log and the share of `bitrate` they used over duration_s,
-    each frame counted with worst-case bit stuffing (protocol.frame_bits)."""
-    frames, bits = 0, 0
-    with open(path) as f:
-        for line in f:
-            parts = line.split()
-            if len(parts) < 3 or "#" not in parts[2]:
-                continue
-            data = parts[2].split("#", 1)[1]
-            frames += 1
-            bits += protocol.frame_bits(len(data) // 2)
-    return frames, bits / duration_s / bitrate
-
-
 class Run:
     """One simulation of a scenario into a run directory."""
 
@@ -131,6 +117,13 @@ class Run:
             raise ScenarioError(f"scenario key 'bus.interface': cannot open python-can interface "
                                 f"{sc.bus.interface!r} on channel {sc.bus.channel!r}: {e}") from e
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
+        self.ticks_done = 0
+        # What the run is, written before it starts, so a crash cannot lose it.
+        (self.out / "robot.json").write_text(json.dumps(_robot_json(self.geometry, self.period_s),
+                                                        indent=2, sort_keys=True) + "\n")
+        reach = max(1.0, 1.3 * sc.speed_mps * sc.duration_s + 0.6)
+        (self.out / "terrain.json").write_text(json.dumps(_terrain_json(self.terrain, -0.6, reach)) + "\n")
+        (self.out / "scenario.json").write_text(json.dumps(sc.to_dict(), indent=2, sort_keys=True) + "\n")
 
     def _perturbed(self, t: float) -> list[int]:
         return [LEGS.index(p.leg) for p in self.sc.perturbation if p.t_s <= t < p.t_s + p.duration_s]
@@ -150,17 +143,22 @@ class Run:
                 bar = tqdm(total=self.n_ticks, unit="tick", desc="walknet-sim", leave=False)
             except ImportError:
                 bar = None
+        blocks: list[np.ndarray] = []  # the trace in memory too, for the summary's metrics
         wall0 = time.perf_counter()
         error = None
+        # The loop makes no reference cycles, so the cyclic garbage collector only costs time
+        # here (a fifth of the run); reference counting still frees everything each tick.
+        gc_was_enabled = gc.isenabled()
+        gc.disable()
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
             try:
                 for k in range(self.n_ticks):
                     t = k * self.period_s
                     now_ms = k * self.period_ms
                     q = plant.joint_angles()
-                    gc = plant.ground_contact().tolist()
+                    contact = plant.ground_contact().tolist()
                     ql = q.tolist()
-                    sensors = {leg: (ql[i], gc[i]) for i, leg in enumerate(LEGS)}
+                    sensors = {leg: (ql[i], contact[i]) for i, leg in enumerate(LEGS)}
                     net.tick(now_ms, sensors, walk=True, speed=sc.speed_mps)
                     # out words of wn_host_step: targets 0..2, swing, gc, foot x, z, PEP, AEP (Q16)
                     out = np.array([nb.out for nb in nodebuses], dtype=np.float64)
@@ -184,41 +182,58 @@ class Run:
                     buffered += 1
                     if buffered == TRACE_FLUSH_TICKS:
                         self._flush(trace, rows, buffered)
+                        blocks.append(rows[:buffered].copy())
                         buffered = 0
                     plant.set_targets(tq)
                     plant.step(self.period_s)
+                    self.ticks_done = k + 1
                     if bar is not None:
                         bar.update(1)
             except Exception as e:  # keep the logs of a crashed run, then report it
                 error = f"{type(e).__name__}: {e}"
                 traceback.print_exc()
             finally:
+                if gc_was_enabled:
+                    gc.enable()
                 self._flush(trace, rows, buffered)
+                blocks.append(rows[:buffered].copy())
                 net.close()
                 if bar is not None:
                     bar.close()
         wall = time.perf_counter() - wall0
-        return self._finish(wall, error)
+        return self._finish(wall, error, np.concatenate(blocks))
 
     @staticmethod
     def _flush(trace: recorder.TraceWriter, rows: np.ndarray, n: int) -> None:
         if n:
             trace.write_block(rows[:n].reshape(n * 6, rows.shape[2]))
 
-    def _finish(self, wall_s: float, error: Optional[str]) -> dict[str, Any]:
+    @staticmethod
+    def _series(trace: np.ndarray) -> analysis.GaitSeries:
+        """The GaitSeries of trace.csv from the rows in memory (ticks x legs x columns, in
+        TRACE_COLUMNS order), rounded as the file is, without reading the file back."""
+        a = np.round(trace, recorder.FLOAT_DECIMALS)
+        legs = lambda c: a[:, :, c].T  # noqa: E731  (6, n)
+        return analysis.GaitSeries(
+            t=a[:, 0, 0], swing=legs(2) > 0.5, contact=legs(3) > 0.5, foot_x=legs(4),
+            foot_z=legs(5), pep=legs(6), aep=legs(7), body_x=a[:, 0, 8], body_z=a[:, 0, 9],
+            pitch=a[:, 0, 10], q=a[:, :, 11:14].transpose(1, 2, 0),
+            q_target=a[:, :, 14:17].transpose(1, 2, 0))
+
+    def _finish(self, wall_s: float, error: Optional[str], trace: np.ndarray) -> dict[str, Any]:
         sc = self.sc
-        (self.out / "robot.json").write_text(json.dumps(_robot_json(self.geometry, self.period_s),
-                                                        indent=2, sort_keys=True) + "\n")
-        bx = self.plant.body_pose()[0]
-        (self.out / "terrain.json").write_text(json.dumps(_terrain_json(self.terrain, -0.6, bx + 0.6)) + "\n")
-        (self.out / "scenario.json").write_text(json.dumps(sc.to_dict(), indent=2, sort_keys=True) + "\n")
-        m = analysis.metrics_from_trace(self.out / "trace.csv")
+        try:
+            m = analysis.metrics_from_series(self._series(trace))
+        except Exception as e:  # an empty or cut trace: the summary still says what happened
+            m = {}
+            error = error or f"analysis failed: {type(e).__name__}: {e}"
         rep = self.plant.report()
-        frames, load = log_bus_load(self.out / "can.log", self.n_ticks * self.period_s)
+        sim_s = self.ticks_done * self.period_s
+        sniffer = self.net.sniffer
         summary = {
-            "sim_time_s": self.n_ticks * self.period_s,
+            "sim_time_s": sim_s,
             "wall_time_s": wall_s,
-            "real_time_factor": (self.n_ticks * self.period_s) / wall_s if wall_s > 0 else None,
+            "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
             "speed_command_mps": sc.speed_mps,
             "speed_range_mps": list(SPEED_RANGE_MPS),
             "terrain": sc.terrain.kind,
@@ -227,19 +242,19 @@ class Run:
             "mean_body_speed_mps": m.get("mean_body_speed_mps"),
             "falls": rep["falls"],
             "first_fall_time_s": rep["first_fall_time_s"],
-            "steps_per_leg": m["steps_per_leg"],
-            "swing_duration_s": m["swing_duration_s"],
-            "stance_duration_s": m["stance_duration_s"],
-            "mean_swing_duration_s": m["mean_swing_duration_s"],
-            "mean_stance_duration_s": m["mean_stance_duration_s"],
-            "duty_factor": m["duty_factor"],
-            "gait_fractions": m["gait_fractions"],
-            "tripod_coordination_strength": m["tripod_coordination_strength"],
-            "phase_ipsilateral": m["phase_ipsilateral"],
-            "phase_contralateral": m["phase_contralateral"],
+            "steps_per_leg": m.get("steps_per_leg"),
+            "swing_duration_s": m.get("swing_duration_s"),
+            "stance_duration_s": m.get("stance_duration_s"),
+            "mean_swing_duration_s": m.get("mean_swing_duration_s"),
+            "mean_stance_duration_s": m.get("mean_stance_duration_s"),
+            "duty_factor": m.get("duty_factor"),
+            "gait_fractions": m.get("gait_fractions"),
+            "tripod_coordination_strength": m.get("tripod_coordination_strength"),
+            "phase_ipsilateral": m.get("phase_ipsilateral"),
+            "phase_contralateral": m.get("phase_contralateral"),
             "max_joint_separation_m": rep["max_joint_separation_m"],
-            "frames_on_bus": frames,
-            "bus_load_500k": load,
+            "frames_on_bus": sniffer.count,
+            "bus_load_500k": sniffer.bits / sim_s / 500_000 if sim_s > 0 else 0.0,
             "node_counters": {leg: n.counters() for leg, n in zip(LEGS, self.nodes)},
             "error": error,
         }
@@ -254,10 +269,14 @@ def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: 
         summary = r.run(progress=progress)
     finally:
         r.plant.close()
-    if pictures:
+    if pictures and summary["sim_time_s"] >= 1.0:
         w = sc.output.frames_window_s
         window = (w[0], w[1]) if w[1] > w[0] else None
-        plots.make_all(out_dir, video=sc.output.video, frames_window=window)
+        try:
+            plots.make_all(out_dir, video=sc.output.video, frames_window=window)
+        except Exception as e:  # the data are written; a picture that fails must not hide them
+            summary["error"] = summary["error"] or f"pictures failed: {type(e).__name__}: {e}"
+            recorder.write_summary(out_dir / "summary.json", summary)
     return summary
 
 

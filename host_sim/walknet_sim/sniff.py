@@ -16,7 +16,7 @@ import can
 import cantools
 
 from .paths import DBC_PATH
-from .simbus import open_bus
+from .bus import open_bus
 
 
 def format_frame(db: cantools.database.Database, msg: can.Message) -> tuple[str, bool]:

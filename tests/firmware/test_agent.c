@@ -272,10 +272,8 @@ static void test_against_float_model(void **state)
     assert_true(max_tgt <= 64);   /* tarsus target: 1 um */
     assert_true(max_foot <= 66);  /* foot from the C joint targets: 1 mm (MMC accuracy) */
     /* joint targets: the planar leg is redundant, so the fixed-point and the float MMC
-     * can settle on slightly different postures for the same foot. Mostly within 15 mrad;
-     * during the fastest re-postures (a few ticks) the null-space direction, held only by
-     * the weak rest pull, lags by up to 40 mrad while the foot (checked above) agrees. */
-    assert_true(max_jt <= 2621);
+     * can settle on slightly different postures for the same foot: 15 mrad */
+    assert_true(max_jt <= 983);
 }
 
 int main(void)

@@ -14,5 +14,5 @@ def fw():
     from walknet_sim.firmware import Firmware
     try:
         return Firmware()
-    except FileNotFoundError as e:
-        pytest.skip(f"host library not built: {e}")
+    except FileNotFoundError as e:  # a missing library is a broken build, not a reason to skip
+        pytest.fail(f"host library not built ({e}): run `make host` or `make test`")

@@ -196,7 +196,15 @@ static void test_malformed_frames_dropped_by_reason(void **st)
     assert_int_equal(wn_node_receive(&node, 1010, &f), WN_RX_DROPPED);
     f = estop_frame(WN_NODE_ID_OF_LEG(WN_LEG_L1), 1, 2);
     assert_int_equal(wn_node_receive(&node, 1010, &f), WN_RX_DROPPED);
-    assert_int_equal(node.drops[WN_DROP_OWN_ID], 2);
+    /* also frames this leg never listens to: its own HEARTBEAT and DIAGNOSTICS ids */
+    memset(&f, 0, sizeof f);
+    f.id = WN_CAN_ID(WN_CAN_FN_HEARTBEAT, WN_NODE_ID_OF_LEG(WN_LEG_L1));
+    f.dlc = (uint8_t)wn_can_expected_dlc(f.id);
+    assert_int_equal(wn_node_receive(&node, 1010, &f), WN_RX_DROPPED);
+    f.id = WN_CAN_ID(WN_CAN_FN_DIAGNOSTICS, WN_NODE_ID_OF_LEG(WN_LEG_L1));
+    f.dlc = (uint8_t)wn_can_expected_dlc(f.id);
+    assert_int_equal(wn_node_receive(&node, 1010, &f), WN_RX_DROPPED);
+    assert_int_equal(node.drops[WN_DROP_OWN_ID], 4);
     assert_int_equal(node.estop, 0);
 
     assert_memory_equal(&before, &node.nb, sizeof before);

@@ -128,6 +128,12 @@ static void test_estop_holds_the_joints(void **st)
             assert_int_equal(node.out.joint_target[i], held[i]);
         }
         assert_int_equal(node.state, WN_NODE_FAULT);
+        {
+            /* what it broadcasts is where the pushed leg is now, not where it stopped */
+            const wn_vec2_t foot = wn_dk_foot(&node.cfg.geometry, sensors.joint_angle);
+            assert_int_equal(node.out.own.foot_x, foot.x);
+            assert_int_equal(node.out.own.foot_z, foot.z);
+        }
     }
     memset(&f, 0, sizeof f); /* release from the body */
     f.id = WN_CAN_ID(WN_CAN_FN_EMERGENCY_STOP, WN_NODE_ID_BODY);

@@ -138,8 +138,9 @@ def test_bus_load_of_the_synthetic_log(tmp_path):
     s = sy.ideal_series("tripod", 2.0)
     sy.write_run(tmp_path, s)
     m = canlog.metrics_from_log(tmp_path / "can.log")
-    # 6 LEG_STATE frames (8 bytes) per 10 ms tick + BODY_COMMAND (3 bytes) every 20 ms
-    bits_per_s = (6 * (47 + 64) + 0.5 * (47 + 24)) / 0.01
+    # 6 LEG_STATE frames (8 bytes) per 10 ms tick + BODY_COMMAND (3 bytes) every 20 ms, with
+    # worst-case bit stuffing: 135 bits for 8 bytes, 85 for 3 (47 + 8n + (33 + 8n) // 4)
+    bits_per_s = (6 * 135 + 0.5 * 85) / 0.01
     assert m["can"]["bus_load_500k"] == pytest.approx(bits_per_s / 500_000, rel=0.01)
 
 

@@ -85,6 +85,8 @@ def test_a_bad_scenario_key_is_refused_by_name(tmp_path):
 
 @pytest.mark.parametrize("text,key", [
     ("speed_mps = 'fast'\n", "speed_mps"),
+    ("speed_mps = 3.0\n", "speed_mps"),
+    ("duration_s = 0.004\n", "duration_s"),
     ("duration_s = -1\n", "duration_s"),
     ("[start]\nmode = 'sideways'\n", "start.mode"),
     ("[physics]\nhz = 333\n", "physics.hz"),
@@ -98,6 +100,22 @@ def test_scenario_errors_name_the_key(tmp_path, text, key):
     with pytest.raises(scenario.ScenarioError) as e:
         scenario.load(f)
     assert key in str(e.value)
+
+
+def test_a_bad_flag_value_names_the_flag(tmp_path):
+    p = _cli("run", "--speed", "3", "--out", str(tmp_path / "x"))
+    assert p.returncode == 2
+    assert "speed_mps" in p.stderr and "--speed" in p.stderr and "Traceback" not in p.stderr
+    p = _cli("run", "--bus-interface", "nosuchbus", "--duration", "1", "--out", str(tmp_path / "y"))
+    assert p.returncode == 2
+    assert "bus.interface" in p.stderr and "nosuchbus" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_the_speed_limit_is_the_dbc_range(tmp_path):
+    from walknet_sim import protocol
+
+    sig = protocol.load_dbc().get_message_by_name("BODY_COMMAND").get_signal_by_name("SPEED")
+    assert scenario.SPEED_MAX_MPS == sig.maximum
 
 
 def test_flags_override_the_scenario_file(tmp_path):
@@ -124,10 +142,16 @@ def test_can_log_reads_with_can_utils(short_run):
     assert any(" 21 " in ln for ln in frames)  # LEG_STATE_L1 (id 0x021)
 
 
-def test_the_shipped_scenarios_are_valid():
-    """Every file in scenarios/ (the paper's figures) loads without a refused key."""
+def test_the_shipped_scenarios_run(tmp_path):
+    """Every file in scenarios/ (the paper's figures) loads without a refused key and its
+    first second walks: no error, no fall, every leg stepping or standing on the ground."""
+    from walknet_sim.simulation import run_scenario
+
     files = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
     assert len(files) >= 4
     for f in files:
         sc = scenario.load(f)
-        assert sc.duration_s > 0, f
+        sc.duration_s = 1.5
+        s = run_scenario(sc, tmp_path / f.stem, pictures=False)
+        assert s["error"] is None and s["falls"] == 0, f
+        assert sum(s["steps_per_leg"].values()) >= 6, f

@@ -30,11 +30,14 @@ def _run(tmp: Path, name: str, **data) -> tuple[dict, Path]:
 
 @pytest.fixture(scope="module")
 def flat_runs(tmp_path_factory):
-    """60 s on flat ground at three speeds spread over the supported range."""
+    """60 s on flat ground at three speeds spread over the supported range, each from a
+    seeded random start (the default stand is staggered like a tripod: no proof starts
+    from the answer)."""
     tmp = tmp_path_factory.mktemp("flat")
     runs = {}
     for v in (SLOW, MEDIUM, FAST):
-        summary, out = _run(tmp, f"v{v}", speed_mps=v, duration_s=60.0)
+        summary, out = _run(tmp, f"v{v}", speed_mps=v, duration_s=60.0,
+                            start={"mode": "random", "seed": 11})
         runs[v] = (summary, out, analysis.metrics_from_trace(out, skip_s=SETTLE_S))
     return runs
 
@@ -106,6 +109,12 @@ def test_same_arguments_give_a_byte_identical_can_log(tmp_path):
     b, out_b = _run(tmp_path, "b", duration_s=5.0, start={"mode": "random", "seed": 7})
     assert (out_a / "can.log").read_bytes() == (out_b / "can.log").read_bytes()
     assert (out_a / "trace.csv").read_bytes() == (out_b / "trace.csv").read_bytes()
+    # the summary (made from the run's memory) says what trace.csv and can.log say
+    m = analysis.metrics_from_trace(out_a)
+    for key in ("steps_per_leg", "gait_fractions", "swing_duration_s", "stance_duration_s",
+                "tripod_coordination_strength", "body_distance_m"):
+        assert a[key] == pytest.approx(m[key], abs=1e-6), key
+    assert a["frames_on_bus"] == len((out_a / "can.log").read_text().splitlines())
     c, out_c = _run(tmp_path, "c", duration_s=5.0, start={"mode": "random", "seed": 8})
     assert (out_a / "can.log").read_bytes() != (out_c / "can.log").read_bytes()
 
@@ -166,7 +175,10 @@ def test_walks_over_uneven_ground(tmp_path, terrain):
     assert summary["body_distance_m"] > 0.8 * MEDIUM * 20.0  # it got past the feature
 
 
-def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch):
+@pytest.mark.parametrize("at_tick", [150, 1])
+def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch, at_tick):
+    import json
+
     from walknet_sim import plant as plant_mod
 
     calls = {"n": 0}
@@ -174,16 +186,19 @@ def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch):
 
     def failing(self, dt):
         calls["n"] += 1
-        if calls["n"] == 150:
+        if calls["n"] == at_tick:
             raise RuntimeError("physics exploded")
         step(self, dt)
 
     monkeypatch.setattr(plant_mod.Plant, "step", failing)
     out = tmp_path / "crash"
-    summary = run_scenario(scenario.from_dict({"duration_s": 5.0, "output": {"video": False}}), out,
-                           pictures=False)
+    summary = run_scenario(scenario.from_dict({"duration_s": 5.0, "output": {"video": False}}), out)
     assert "physics exploded" in summary["error"]
     lines = (out / "trace.csv").read_text().splitlines()
-    assert len(lines) == 1 + 150 * 6  # header and every tick that ran
-    assert len((out / "can.log").read_text().splitlines()) > 100 * 6
-    assert (out / "summary.json").exists()
+    assert len(lines) == 1 + at_tick * 6  # header and every tick that ran
+    assert len((out / "can.log").read_text().splitlines()) >= at_tick * 6
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["error"] == summary["error"]
+    assert on_disk["sim_time_s"] == pytest.approx((at_tick - 1) * 0.01)
+    for name in ("robot.json", "terrain.json", "scenario.json"):
+        assert (out / name).stat().st_size > 0, name

@@ -18,6 +18,7 @@
 typedef struct {
     wn_lowpass_t rs_lp, ps_lp; /* the low-pass filtered state outputs */
     wn_vec2_t target;          /* commanded tarsus position (the integrator of Fig 2) */
+    uint16_t x_sub;            /* target.x below one Q16 LSB, in 2^-32 m (carried, not rounded) */
     uint8_t lowering;          /* return stroke: in the final downward movement */
 } wn_leg_movement_t;
 
