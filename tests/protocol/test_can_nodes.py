@@ -24,8 +24,8 @@ def channel():
 class Run:
     """A LegNetwork driven with ideal-servo sensors; records each leg's own state per tick."""
 
-    def __init__(self, fw, log_path=None, speed=0.1):
-        self.net = LegNetwork(fw, channel=channel(), log_path=log_path, log_channel="can0")
+    def __init__(self, fw, log_path=None, speed=0.1, legs=LEGS):
+        self.net = LegNetwork(fw, channel=channel(), log_path=log_path, log_channel="can0", legs=legs)
         self.q = {leg: list(fw.config(leg)["geometry"]["q_rest"]) for leg in LEGS}
         self.gc = {leg: True for leg in LEGS}
         self.own = []  # per tick: {leg: own state}
@@ -107,6 +107,17 @@ def test_state_reaches_the_neighbours_tables(fw):
                 assert abs(got[k] - sent[k]) <= 0.00005 + 1 / 65536  # 0.1 mm resolution
             assert got["ms_since_touchdown"] == sent["ms_since_touchdown"]
     r.net.close()
+
+
+def test_stepping_order_does_not_matter(fw):
+    """Every leg sees the frames of the previous tick, whatever order the harness steps the
+    legs in: stepping them backwards gives every leg the same states tick by tick."""
+    forward = Run(fw).run(200)
+    backward = Run(fw, legs=tuple(reversed(LEGS))).run(200)
+    assert any(t[leg]["swing"] for t in forward.own for leg in LEGS)  # it walked
+    assert forward.own == backward.own
+    forward.net.close()
+    backward.net.close()
 
 
 def test_silenced_node_goes_stale_within_documented_time(fw):
