@@ -95,8 +95,10 @@ $(ARM_DIR)/$(1)/walknet-node-lib.elf: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(A
 		-Wl,--whole-archive $(ARM_DIR)/$(1)/libwalknet-node.a -Wl,--no-whole-archive
 	$(ARM_SIZE) $$@
 endif
+# The canary deliberately links float and heap code (the check must reject it); it is named
+# .canary, not .elf, so that nothing that scans build/ for firmware images mistakes it for one.
 
-$(ARM_DIR)/$(1)/nofloat-canary.elf: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC)) \
+$(ARM_DIR)/$(1)/nofloat-canary.canary: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC)) \
 		$(ARM_DIR)/$(1)/obj/canary/float_canary.o $(ARM_LDS_$(1))
 	$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) -Wl,--gc-sections \
 		--specs=nosys.specs -o $$@ $$(filter %.o,$$^)
@@ -134,7 +136,7 @@ $(ARM_DIR)/host/runner.txt: $(ARM_DIR)/host/walknet-runner
 ARM_RUNNER_ELFS := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/walknet-runner.elf)
 ARM_LIB_ELFS    := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/walknet-lib.elf) \
                    $(if $(ARM_NODE_SRC),$(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/walknet-node-lib.elf))
-ARM_CANARY_ELFS := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/nofloat-canary.elf)
+ARM_CANARY_ELFS := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/nofloat-canary.canary)
 
 .PHONY: test-arm arm-nofloat arm-qemu bench-firmware
 TEST_EXTRA_TARGETS += test-arm
