@@ -68,5 +68,6 @@ def sniff(log: Optional[Path] = None, interface: Optional[str] = None, channel: 
                 break
     except KeyboardInterrupt:
         pass
+    out.flush()  # the frames first, then the count on stderr
     print(f"{n} frames, {bad} not decodable", file=sys.stderr)
     return 0
