@@ -145,7 +145,10 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     for (i = 0; i < 4; i++) {
         c->shift[i] = s[i];
     }
-    c->aep_x = wn_add(cfg->movement.aep_x, s[3]);
+    /* The paper clips influence 4 in the positive range only; its negative range is bounded
+     * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
+     * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */
+    c->aep_x = wn_max(wn_add(cfg->movement.aep_x, s[3]), wn_add(p->pep_min_x, p->min_step));
     pep = wn_add(wn_add(wn_add(cfg->movement.pep_x, s[0]), s[1]), s[2]);
     c->pep_x = wn_min(wn_max(pep, p->pep_min_x), wn_sub(c->aep_x, p->min_step));
 }

@@ -141,7 +141,9 @@ class Coordination:
             s[2] += rule3_ipsi(cfg, v, e_ros)
             s[3] += rule4(cfg, v, e_ros)
         self.shift = s
-        self.aep_x = m["aep_x"] + s[3]
+        # influence 4 is clipped in the positive range (r4_max); the negative range is bounded
+        # by the workspace: AEP >= pep_min_x + min_step (coordination.c)
+        self.aep_x = max(m["aep_x"] + s[3], c["pep_min_x"] + c["min_step"])
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
         return self.pep_x, self.aep_x
