@@ -14,19 +14,16 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "test_rng.h"
+
 #include "walknet/agent.h"
 #include "walknet/kinematics.h"
 
-static uint32_t rng_state = 0x9E3779B9u;
+static test_rng_t rng = {0x9E3779B9u};
 
-static uint32_t rnd(void) /* xorshift32 */
+static uint32_t rnd(void)
 {
-    uint32_t x = rng_state;
-    x ^= x << 13;
-    x ^= x >> 17;
-    x ^= x << 5;
-    rng_state = x;
-    return x;
+    return test_rng_next(&rng);
 }
 
 static void check_outputs(const wn_config_t *cfg, const wn_agent_output_t *o)

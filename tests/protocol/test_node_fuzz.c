@@ -13,6 +13,8 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "test_rng.h"
+
 #include "walknet/node.h"
 #include "walknet_dbc.h"
 
@@ -20,16 +22,11 @@
 
 static wn_node_t node; /* large: keep it off the test's stack */
 
-static uint32_t rng_state = 0x2545F491u;
+static test_rng_t rng = {0x2545F491u};
 
-static uint32_t rnd(void) /* xorshift32: the same stream on every machine */
+static uint32_t rnd(void)
 {
-    uint32_t x = rng_state;
-    x ^= x << 13;
-    x ^= x >> 17;
-    x ^= x << 5;
-    rng_state = x;
-    return x;
+    return test_rng_next(&rng);
 }
 
 /* A DBC id of any function and node (legs 1-6, body 7, and the unused 0, 8-15). */

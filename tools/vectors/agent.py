@@ -19,6 +19,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "host_sim"))
 
+from walknet_sim.reference.qformat import COORDINATION_PARAMS, q16  # noqa: E402
+
 from walknet_sim.reference import agent as A  # noqa: E402
 from walknet_sim.reference import kinematics as K  # noqa: E402
 
@@ -27,10 +29,6 @@ TICKS = 2400
 DT = 10
 CONTACT_MARGIN = 0.0005
 
-
-def q16(v):
-    s = v * 65536.0
-    return int(math.floor(s + 0.5)) if s >= 0 else -int(math.floor(-s + 0.5))
 
 
 def scripted(t_ms, period_ms, phase, duty):
@@ -86,10 +84,7 @@ def main(out):
                  ("swing_height", m["swing_height"]), ("swing_speed", m["swing_speed"]),
                  ("height_gain", m["height_gain"]), ("ground_search", m["ground_search"]),
                  ("lowpass_tau_ms", m["lowpass_tau_ms"])]
-    cfg_items += [(k2, c[k2]) for k2 in ("r1_ipsi", "r2_ipsi", "r2_contra", "bp_tau_low_ms",
-                  "bp_tau_high_ms", "r3_ipsi", "r3_ipsi_start", "r3_ipsi_log_v", "r3_contra",
-                  "r3_contra_start", "r3_contra_v", "r4_gain", "r4_v", "r4_max", "v_ref",
-                  "pep_min_x", "min_step", "r3_width", "v_min_log")]
+    cfg_items += [(k2, c[k2]) for k2 in COORDINATION_PARAMS]
     for name, val in cfg_items:
         w(f"#define AV_CFG_{name.upper()} ({q16(val)})")
     w(f"#define AV_CFG_MIN_SWING_MS {m['min_swing_ms']}")

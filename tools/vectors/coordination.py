@@ -26,6 +26,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "host_sim"))
 
+from walknet_sim.reference.qformat import COORDINATION_PARAMS, dq, q16  # noqa: E402
+
 from walknet_sim.reference import agent as A  # noqa: E402
 from walknet_sim.reference import coordination as C  # noqa: E402
 
@@ -45,14 +47,6 @@ F_PEP_CLIP_LO = 1 << 7
 F_PEP_CLIP_HI = 1 << 8
 
 
-def q16(v):
-    s = v * 65536.0
-    return int(math.floor(s + 0.5)) if s >= 0 else -int(math.floor(-s + 0.5))
-
-
-def dq(v):
-    """The float value of the Q16 number nearest to v."""
-    return q16(v) / 65536.0
 
 
 def speed(t_ms):
@@ -168,10 +162,7 @@ def main(out):
     m = cfg0["movement"]
     w("/* the float model's config (Q16), checked against wn_config_default */")
     items = [("pep_x", m["pep_x"]), ("aep_x", m["aep_x"])]
-    items += [(n, c[n]) for n in ("r1_ipsi", "r2_ipsi", "r2_contra", "bp_tau_low_ms",
-              "bp_tau_high_ms", "r3_ipsi", "r3_ipsi_start", "r3_ipsi_log_v", "r3_contra",
-              "r3_contra_start", "r3_contra_v", "r4_gain", "r4_v", "r4_max", "v_ref",
-              "pep_min_x", "min_step", "r3_width", "v_min_log")]
+    items += [(n, c[n]) for n in COORDINATION_PARAMS]
     for name, val in items:
         w(f"#define CV_CFG_{name.upper()} ({q16(val)})")
     w(f"#define CV_CFG_CONTROL_PERIOD_MS {m['control_period_ms']}")

@@ -27,6 +27,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "host_sim"))
 
+from walknet_sim.reference.qformat import dq, q16  # noqa: E402
+
 from walknet_sim.reference import agent as A  # noqa: E402
 from walknet_sim.reference import movement as M  # noqa: E402
 
@@ -35,13 +37,6 @@ TICKS = 4000
 DT = 10
 
 
-def q16(v):
-    s = v * 65536.0
-    return int(math.floor(s + 0.5)) if s >= 0 else -int(math.floor(-s + 0.5))
-
-
-def dq(v):
-    return q16(v) / 65536.0
 
 
 def speed(t_ms):
