@@ -34,6 +34,7 @@ help:
 	@echo "make firmware  build the Cortex-M images under $(BUILD)/"
 	@echo "make size      flash and RAM of the agent in the Cortex-M images"
 	@echo "make bench     benchmarks into $(BUILD)/bench/*.json"
+	@echo "make demo      six agents on an ideal kinematic plant, printed step by step"
 	@echo "make clean     remove $(BUILD)/ and out/"
 
 setup: $(VENV)/.stamp

@@ -10,7 +10,10 @@
  * unit only in return stroke, so a sensor held on does not push the net back.
  *   PEP unit = power stroke && walk && foot_x <= PEP
  *   AEP unit = return stroke && time in return stroke >= min_swing_ms &&
- *              ((ground contact && (lowering || foot_x >= AEP)) || ground missed)
+ *              ((touchdown && (lowering || foot_x >= AEP)) || ground missed)
+ * where a touchdown is ground contact after the foot has been off the ground in this
+ * return stroke: a leg that cannot lift (held, or stuck) keeps trying, it does not take the
+ * contact it never lost for the end of its swing.
  * Ground contact ends the return stroke, but only once the leg is over the AEP (or
  * lowering) and has swung for min_swing_ms: a foot still touching at lift-off must not
  * end the swing it just started. A foot that has lowered to the end of its search
@@ -48,6 +51,7 @@ static void start_from_sensors(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *s
     }
     a->touchdown_ms = now;
     a->liftoff_ms = now;
+    a->left_ground = (uint8_t)rs;
     a->started = 1;
 }
 
@@ -59,7 +63,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
     const int gc = sensors->ground_contact ? 1 : 0;
     const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
-    int swing, swing_now, pep_reached, aep_reached, ground_missed, transition, i;
+    int swing, swing_now, pep_reached, aep_reached, ground_missed, transition, reanchor, i;
     wn_ms_t since;
     wn_vec2_t target;
 
@@ -72,12 +76,17 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     wn_coordination_step(&a->coord, cfg, nb, v);
 
     swing = wn_state_net_in_return_stroke(&a->net);
+    if (swing && !gc) {
+        a->left_ground = 1;
+    }
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x;
     ground_missed = a->move.lowering && !gc &&
                     foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
                                                    cfg->movement.ground_search)),
                                      GROUND_MISSED_TOL);
-    aep_reached = swing && (ground_missed || (gc && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
+    aep_reached = swing &&
+                  (ground_missed ||
+                   (gc && a->left_ground && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
                   (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
     wn_state_net_step(&a->net, pep_reached, aep_reached);
     swing_now = wn_state_net_in_return_stroke(&a->net);
@@ -85,13 +94,19 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     if (transition) {
         if (swing_now) {
             a->liftoff_ms = now;
+            a->left_ground = (uint8_t)!gc;
         } else {
             a->touchdown_ms = now;
             a->steps++;
         }
     }
 
-    target = wn_leg_movement_step(&a->move, &cfg->movement, foot, swing_now, transition,
+    /* A return stroke whose foot has not left the ground yet keeps its target anchored to
+     * the measured foot (still lifting, still reaching forward), so that a leg that is held
+     * or stuck does not integrate a swing it is not making and, once free, lifts from where
+     * it is instead of sliding along the ground towards a target far ahead. */
+    reanchor = transition || (swing_now && !a->left_ground);
+    target = wn_leg_movement_step(&a->move, &cfg->movement, foot, swing_now, reanchor,
                                   wn_state_net_rs(&a->net), wn_state_net_ps(&a->net), v,
                                   a->coord.aep_x);
     out->mmc_iterations = (uint8_t)wn_mmc_inverse(&a->mmc, &cfg->geometry, target,

@@ -81,8 +81,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = run_scenario(sc, args.out, progress=not args.no_progress)
     print(format_summary(summary))
     print(f"\nrun directory: {args.out}")
-    for name in ("summary.json", "trace.csv", "can.log", "gait.png", "positions.png", "frames.png",
-                 "walk.gif", "walk.mp4"):
+    for name in ("summary.json", "trace.csv", "can.log", "robot.json", "terrain.json", "scenario.json",
+                 "gait.png", "positions.png", "frames.png", "walk.gif", "walk.mp4"):
         if (args.out / name).exists():
             print(f"  {args.out / name}")
     return 1 if summary.get("error") else 0

@@ -67,6 +67,8 @@ def build_terrain(sc: Scenario) -> Terrain:
         feature = Obstacle(x=t.x_m, length=t.length_m, height=t.height_m)
     else:
         feature = Step(x=t.x_m, height=t.height_m)
+    if t.kind == "irregular" and t.side == "both":
+        return Terrain.sides(feature)  # the right side gets its own bumps (seed + 1)
     left = feature if t.side in ("left", "both") else Flat()
     right = feature if t.side in ("right", "both") else Flat()
     return Terrain.sides(left, right)
@@ -269,7 +271,7 @@ def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: 
         summary = r.run(progress=progress)
     finally:
         r.plant.close()
-    if pictures and summary["sim_time_s"] >= 1.0:
+    if pictures and summary["sim_time_s"] >= 0.02:  # two ticks: something to draw
         w = sc.output.frames_window_s
         window = (w[0], w[1]) if w[1] > w[0] else None
         try:

@@ -155,6 +155,41 @@ static void test_walk_off_finishes_swing_then_stands(void **state)
     assert_int_equal(o.own.ms_since_touchdown, WN_MS_SINCE_TOUCHDOWN_MAX);
 }
 
+/* A leg held on the ground (its servos do not follow: Fig 7a's interrupted leg) keeps its
+ * return stroke for as long as it is held: the ground contact it never lost is not a
+ * touchdown. Released, it swings and touches down as usual. */
+static void test_held_leg_keeps_trying_to_swing(void **state)
+{
+    leg_t l;
+    wn_q16_t held[WN_JOINTS];
+    int k, touchdowns = 0, last;
+    wn_agent_output_t o;
+    (void)state;
+    leg_start(&l, WN_LEG_R2, -35, -110);
+    for (k = 0; k < 200; k++) { /* walk until it lifts off; hold it where it stood */
+        memcpy(held, l.q, sizeof(held));
+        o = leg_tick(&l, 1, 120);
+        if (o.own.swing) {
+            break;
+        }
+    }
+    assert_int_equal(o.own.swing, 1);
+    for (k = 0; k < 60; k++) { /* 0.6 s held: the joints stay, the foot stays on the ground */
+        memcpy(l.q, held, sizeof(held));
+        o = leg_tick(&l, 1, 120);
+        assert_int_equal(o.own.ground_contact, 1);
+        assert_int_equal(o.own.swing, 1);
+    }
+    last = 1;
+    for (k = 0; k < 150; k++) { /* released */
+        o = leg_tick(&l, 1, 120);
+        touchdowns += last && !o.own.swing;
+        last = o.own.swing;
+    }
+    assert_true(touchdowns >= 1);
+    assert_true(o.own.foot_x > MM(-45)); /* walking on: not stuck behind its PEP */
+}
+
 static void test_config_matches_float_model(void **state)
 {
     wn_config_t c;
@@ -282,6 +317,7 @@ int main(void)
         cmocka_unit_test(test_oscillates_between_aep_and_pep),
         cmocka_unit_test(test_starts_from_sensors),
         cmocka_unit_test(test_walk_off_finishes_swing_then_stands),
+        cmocka_unit_test(test_held_leg_keeps_trying_to_swing),
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
     };

@@ -121,21 +121,26 @@ def test_stepping_order_does_not_matter(fw):
 
 
 def test_silenced_node_goes_stale_within_documented_time(fw):
+    """A leg that goes silent drops out of every neighbour's table exactly when the node
+    layer documents it: stale_after_ms after its last frame arrived (docs/can_protocol.md:
+    at most stale_after_ms + 2 control periods after that frame was sent)."""
     r = Run(fw).run(50)
     stale_after = fw.config("L2")["stale_after_ms"]
     r.net.silenced.add("L2")
-    last_sent_ms = r.t - PERIOD_MS   # its last frame went out in the previous tick ...
-    heard_ms = r.t                   # ... and was taken by the others in this one
-    while r.t <= heard_ms + stale_after:
+    last_sent_ms = r.t - PERIOD_MS  # its last frame went out in the previous tick
+    gone_at = None
+    for _ in range(20):
+        now = r.t
         r.tick()
-        for leg in set(LEGS) - {"L2"}:
-            assert "L2" in r.node(leg).valid_neighbours()
-    r.tick()  # now - heard_ms > stale_after
+        valid = {leg: "L2" in r.node(leg).valid_neighbours() for leg in set(LEGS) - {"L2"}}
+        assert len(set(valid.values())) == 1  # every neighbour decides alike
+        if not any(valid.values()):
+            gone_at = now
+            break
+    assert gone_at is not None, "L2 never became stale"
+    assert gone_at - last_sent_ms == stale_after + 2 * PERIOD_MS  # 70 ms with the defaults
     for leg in set(LEGS) - {"L2"}:
-        assert "L2" not in r.node(leg).valid_neighbours()
         assert r.node(leg).counters()["stale_events"] == 1
-    # documented bound: stale_after_ms + one control period after its last frame was sent
-    assert r.t - PERIOD_MS - last_sent_ms <= stale_after + 2 * PERIOD_MS
     r.net.close()
 
 

@@ -143,15 +143,18 @@ def test_can_log_reads_with_can_utils(short_run):
 
 
 def test_the_shipped_scenarios_run(tmp_path):
-    """Every file in scenarios/ (the paper's figures) loads without a refused key and its
-    first second walks: no error, no fall, every leg stepping or standing on the ground."""
+    """Every file in scenarios/ (the paper's figures, README "Reproducing the paper") runs
+    whole, past its perturbation or obstacle, without an error or a fall, and writes the
+    pictures the README points to."""
     from walknet_sim.simulation import run_scenario
 
     files = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
-    assert len(files) >= 4
+    assert [f.stem for f in files] == ["fig7a_held_leg", "fig7b_same_x", "fig8_obstacle",
+                                       "obstacle_left", "speed_sweep_slow"]
     for f in files:
         sc = scenario.load(f)
-        sc.duration_s = 1.5
-        s = run_scenario(sc, tmp_path / f.stem, pictures=False)
+        s = run_scenario(sc, tmp_path / f.stem)
         assert s["error"] is None and s["falls"] == 0, f
-        assert sum(s["steps_per_leg"].values()) >= 6, f
+        assert s["body_distance_m"] > 0.8 * sc.speed_mps * sc.duration_s, f
+        for pic in ("gait.png", "positions.png", "frames.png", "walk.gif"):
+            assert (tmp_path / f.stem / pic).stat().st_size > 1000, (f, pic)

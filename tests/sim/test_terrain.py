@@ -92,3 +92,23 @@ def test_placement_puts_the_feet_on_their_tracks():
         assert gap.min() == pytest.approx(0.0, abs=1e-5)   # the highest need is met exactly
         assert gap.max() <= 0.015 + 1e-5                    # no foot higher than the bumps
         assert np.allclose(p.joint_angles(), q, atol=1e-5)
+
+
+def test_the_simulator_gives_each_side_its_own_bumps():
+    """build_terrain (what a run uses): seeded, the right side's bumps differ from the left's,
+    the same seed gives the same ground, and one-sided features stay on their side."""
+    import numpy as np
+
+    from walknet_sim import scenario
+    from walknet_sim.simulation import build_terrain
+
+    xs = np.linspace(0.4, 5.0, 400)
+    t = build_terrain(scenario.from_dict({"terrain": {"kind": "irregular", "seed": 3}}))
+    left, right = t.height(0, xs), t.height(3, xs)
+    assert left.max() > 0.005 and right.max() > 0.005
+    assert not np.allclose(left, right)
+    assert np.array_equal(t.height(1, xs), left) and np.array_equal(t.height(5, xs), right)
+    again = build_terrain(scenario.from_dict({"terrain": {"kind": "irregular", "seed": 3}}))
+    assert np.array_equal(again.height(3, xs), right)
+    one = build_terrain(scenario.from_dict({"terrain": {"kind": "obstacle", "side": "left"}}))
+    assert one.height(0, np.array([0.55]))[0] > 0.02 and one.height(3, np.array([0.55]))[0] == 0.0

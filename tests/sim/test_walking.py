@@ -150,17 +150,28 @@ def test_any_start_reaches_the_gait(tmp_path, start, v):
 
 
 def test_coordination_recovers_after_a_held_leg(tmp_path):
-    """Fig 7a: the right middle leg is held during its power stroke; the normal
-    coordination returns right after."""
+    """Fig 7a: the right middle leg is held early in a power stroke (its servos do not
+    follow the controller for 0.5 s); the normal coordination is regained right after:
+    the gait and R2's phase against its neighbours return to those of the free walk."""
     base, out0 = _run(tmp_path, "free", duration_s=20.0, speed_mps=MEDIUM)
+    s0 = analysis.as_series(out0)
+    r2 = analysis.LEGS.index("R2")
+    td = [k for k in range(1, s0.n) if s0.t[k] > 8.0 and s0.swing[r2, k - 1] and not s0.swing[r2, k]][0]
+    t_hold = float(s0.t[td]) + 0.05  # in the power stroke, well before the PEP
     held, out1 = _run(tmp_path, "held", duration_s=20.0, speed_mps=MEDIUM,
-                      perturbation=[{"leg": "R2", "t_s": 8.0, "duration_s": 0.5}])
+                      perturbation=[{"leg": "R2", "t_s": t_hold, "duration_s": 0.5}])
     assert held["falls"] == 0
     s1 = analysis.as_series(out1)
-    s0 = analysis.as_series(out0)
+    k0, k1 = int(round(t_hold / 0.01)), int(round((t_hold + 0.5) / 0.01))
+    assert not s1.swing[r2, k0:k1].any(), "R2 should stay in its power stroke while held"
     assert (s1.swing != s0.swing).any(), "the perturbation changed nothing"
-    after = analysis.metrics_from_series(s1.window(11.0, None))
-    assert after["gait_fractions"]["tetrapod"] > 0.5
+    after = t_hold + 0.5 + 2.0
+    m0 = analysis.metrics_from_series(s0.window(after, None))
+    m1 = analysis.metrics_from_series(s1.window(after, None))
+    for gait in ("tripod", "tetrapod", "wave"):
+        assert m1["gait_fractions"][gait] == pytest.approx(m0["gait_fractions"][gait], abs=0.1), gait
+    assert m1["phase_contralateral"]["R2/L2"]["phase"] == pytest.approx(
+        m0["phase_contralateral"]["R2/L2"]["phase"], abs=0.1)
 
 
 @pytest.mark.parametrize("terrain", [

@@ -30,6 +30,7 @@ typedef struct {
     wn_ms_t touchdown_ms;        /* time of the last start of stance */
     uint32_t steps;              /* completed return strokes */
     wn_ms_t liftoff_ms;          /* time of the last start of the return stroke */
+    uint8_t left_ground;         /* the foot has been off the ground in this return stroke */
     wn_q16_t joint_target[WN_JOINTS]; /* last joint targets, rad */
 } wn_agent_t;
 

@@ -96,6 +96,7 @@ class Agent:
         self.ground_contact = 0
         self.touchdown_ms = 0
         self.liftoff_ms = 0
+        self.left_ground = 0
         self.steps = 0
 
     def step(self, now, joint_angle, ground_contact, walk, speed, nb):
@@ -113,16 +114,20 @@ class Agent:
             self.mmc = _kin.Mmc(g, joint_angle)
             self.touchdown_ms = now
             self.liftoff_ms = now
+            self.left_ground = 1 if rs else 0
         self.foot = foot
         self.ground_contact = gc
         v = max(speed, 0.0) if walk else 0.0
         pep_x, aep_x = self.coord.step(nb, v)
         swing = self.net.in_return_stroke()
+        if swing and not gc:
+            self.left_ground = 1  # a touchdown needs a foot that was off the ground
         pep_reached = (not swing) and walk and foot[0] <= pep_x
         # a foot lowered to the end of its search without ground ends the return stroke
         ground_missed = (self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
-        aep_reached = (swing and (ground_missed or (gc and (self.move.lowering or foot[0] >= aep_x)))
+        aep_reached = (swing and (ground_missed or
+                                  (gc and self.left_ground and (self.move.lowering or foot[0] >= aep_x)))
                        and now - self.liftoff_ms >= p["min_swing_ms"])
         self.net.step(bool(pep_reached), bool(aep_reached))
         swing_now = self.net.in_return_stroke()
@@ -130,10 +135,13 @@ class Agent:
         if transition:
             if swing_now:
                 self.liftoff_ms = now
+                self.left_ground = 0 if gc else 1
             else:
                 self.touchdown_ms = now
                 self.steps += 1
-        target = self.move.step(p, foot, swing_now, transition, self.net.rs01(),
+        # a return stroke whose foot is still on the ground stays anchored to the foot
+        reanchor = transition or (swing_now and not self.left_ground)
+        target = self.move.step(p, foot, swing_now, reanchor, self.net.rs01(),
                                 self.net.ps01(), v, aep_x)
         q, iters = self.mmc.inverse(g, target, cfg["mmc_iterations"], cfg["mmc_tol"])
         since = min(now - self.touchdown_ms, MS_SINCE_TOUCHDOWN_MAX)
