@@ -89,13 +89,17 @@ class NodeBus:
         return len(msgs)
 
     def step(self, now_ms: int, joint_angles: Sequence[float], ground_contact: bool) -> list[float]:
-        self.receive_all(now_ms)
         q = joint_angles
-        self.out, self.pending = self.node.step_packed(
-            now_ms, round(q[0] * 65536.0), round(q[1] * 65536.0), round(q[2] * 65536.0),
-            1 if ground_contact else 0)
+        self.step_q16(now_ms, round(q[0] * 65536.0), round(q[1] * 65536.0), round(q[2] * 65536.0),
+                      1 if ground_contact else 0)
         o = self.out
         return [o[0] / 65536.0, o[1] / 65536.0, o[2] / 65536.0]
+
+    def step_q16(self, now_ms: int, q0: int, q1: int, q2: int, gc: int) -> None:
+        """The tick with the joint angles already in Q16 (the simulator converts all legs at
+        once); the outputs are in self.out (wn_host_step's words)."""
+        self.receive_all(now_ms)
+        self.out, self.pending = self.node.step_packed(now_ms, q0, q1, q2, gc)
 
     def send_pending(self, now_ms: int) -> None:
         for can_id, data in self.pending:
@@ -153,9 +157,14 @@ class BodyNode:
         self.counter = 0
         self.cmd_msg = self.db.get_message_by_name("BODY_COMMAND")
         self.next_ms: Optional[int] = None
+        self._encoded: dict[tuple, bytes] = {}  # (walk, speed, counter) -> payload, by cantools
 
     def send_command(self, now_ms: int, walk: bool, speed: float) -> None:
-        data = self.cmd_msg.encode({"WALK": int(walk), "SPEED": speed, "COUNTER": self.counter})
+        key = (int(walk), speed, self.counter)
+        data = self._encoded.get(key)
+        if data is None:  # a steady command repeats 16 payloads: encode each once
+            data = self._encoded[key] = self.cmd_msg.encode({"WALK": key[0], "SPEED": speed,
+                                                             "COUNTER": self.counter})
         self.counter = (self.counter + 1) & 0x0F
         self.bus.send(message(self.cmd_msg.frame_id, data, now_ms))
 
@@ -185,11 +194,25 @@ class LegNetwork:
                       for leg in legs}
         self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
         self.silenced: set[str] = set()
+        self._in_order = [self.nodes[leg] for leg in LEGS if leg in self.nodes]
 
     def tick(self, now_ms: int, sensors: Mapping[str, tuple[Sequence[float], bool]],
              walk: bool = True, speed: float = 0.0) -> dict[str, list[float]]:
         """One control tick at now_ms; sensors[leg] = (joint angles rad, ground contact)."""
         targets = {leg: nb.step(now_ms, *sensors[leg]) for leg, nb in self.nodes.items()}
+        self._exchange(now_ms, walk, speed)
+        return targets
+
+    def tick_q16(self, now_ms: int, q16: Sequence[Sequence[int]], contact: Sequence[bool],
+                 walk: bool = True, speed: float = 0.0) -> None:
+        """The same tick for all six legs in LEGS order, joint angles already in Q16; the
+        outputs are in each NodeBus's .out (the simulator's loop)."""
+        for nb, q, c in zip(self._in_order, q16, contact):
+            nb.step_q16(now_ms, q[0], q[1], q[2], 1 if c else 0)
+        self._exchange(now_ms, walk, speed)
+
+    def _exchange(self, now_ms: int, walk: bool, speed: float) -> None:
+        """After every node has stepped: their frames go out, the body's command, the log."""
         for leg, nb in self.nodes.items():
             if leg in self.silenced:
                 nb.pending = []  # the board still runs, its transmitter is dead
@@ -197,7 +220,6 @@ class LegNetwork:
                 nb.send_pending(now_ms)
         self.body.maybe_send_command(now_ms, walk, speed)  # heard by the legs next tick
         self.sniffer.poll(now_ms)
-        return targets
 
     def close(self) -> None:
         for nb in self.nodes.values():

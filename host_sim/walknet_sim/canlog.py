@@ -27,7 +27,6 @@ import numpy as np
 
 from . import analysis, protocol
 from .analysis import GaitSeries, TIME_DECIMALS
-from .paths import DBC_PATH
 from .recorder import LEGS
 
 _LINE = re.compile(

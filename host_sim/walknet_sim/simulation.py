@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import gc
 import json
-import math
 import time
 import traceback
 from dataclasses import replace
@@ -26,7 +25,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import analysis, canlog, plots, protocol, recorder
+from . import analysis, canlog, plots, recorder
 from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
@@ -158,10 +157,9 @@ class Run:
                     t = k * self.period_s
                     now_ms = k * self.period_ms
                     q = plant.joint_angles()
-                    contact = plant.ground_contact().tolist()
-                    ql = q.tolist()
-                    sensors = {leg: (ql[i], contact[i]) for i, leg in enumerate(LEGS)}
-                    net.tick(now_ms, sensors, walk=True, speed=sc.speed_mps)
+                    q16 = np.rint(q * 65536.0).astype(np.int64).tolist()  # the sensors' Q16
+                    net.tick_q16(now_ms, q16, plant.ground_contact().tolist(), walk=True,
+                                 speed=sc.speed_mps)
                     # out words of wn_host_step: targets 0..2, swing, gc, foot x, z, PEP, AEP (Q16)
                     out = np.array([nb.out for nb in nodebuses], dtype=np.float64)
                     tq = out[:, 0:3] / 65536.0
@@ -191,6 +189,8 @@ class Run:
                     self.ticks_done = k + 1
                     if bar is not None:
                         bar.update(1)
+            except KeyboardInterrupt:  # Ctrl-C: stop, but keep and summarise what ran
+                error = "interrupted"
             except Exception as e:  # keep the logs of a crashed run, then report it
                 error = f"{type(e).__name__}: {e}"
                 traceback.print_exc()

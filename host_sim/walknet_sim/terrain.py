@@ -20,7 +20,7 @@ from __future__ import annotations
 import bisect
 
 from dataclasses import dataclass, replace
-from typing import Sequence, Tuple, Union
+from typing import Sequence, Union
 
 import numpy as np
 
