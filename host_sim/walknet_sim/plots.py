@@ -129,6 +129,17 @@ def _fractions_text(m: dict) -> str:
 # gait.png
 # ---------------------------------------------------------------------------------------------
 
+def _perturbations(run: RunData) -> dict[str, list[tuple[float, float]]]:
+    """(start, duration) of every held-leg perturbation of the run, by leg (scenario.json)."""
+    out: dict[str, list[tuple[float, float]]] = {}
+    p = run.run_dir / "scenario.json" if run.run_dir is not None else None
+    if p is None or not p.exists():
+        return out
+    for item in json.loads(p.read_text()).get("perturbation", []):
+        out.setdefault(item["leg"], []).append((float(item["t_s"]), float(item["duration_s"])))
+    return out
+
+
 def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = None) -> Path:
     """Footfall diagram (Fig 7): a black bar per return stroke, legs L1 L2 L3 R1 R2 R3."""
     run = load_run(run)
@@ -139,8 +150,12 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
     gs = fig.add_gridspec(2, 1, height_ratios=[6, 1], hspace=0.08)
     ax = fig.add_subplot(gs[0])
     axc = fig.add_subplot(gs[1], sharex=ax)
+    held = _perturbations(run)
     for row, leg in enumerate(LEGS):
         y = len(LEGS) - 1 - row
+        if held.get(leg):  # where the leg's servos were held (Fig 7a's interrupted leg)
+            ax.broken_barh(held[leg], (y - 0.45, 0.9), facecolors="#f4c7c3", edgecolors="#c0392b",
+                           hatch="///", lw=0.6)
         bars = swing_intervals(s.t, s.swing[row])
         ax.broken_barh(bars, (y - 0.32, 0.64), facecolors="black", edgecolors="none")
     ax.set_yticks(range(len(LEGS)))
@@ -168,8 +183,11 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
     axc.set_ylim(0, 1)
     axc.set_xlim(s.t[0], s.t[-1] + (s.dt if s.n > 1 else 0.0))
     axc.set_xlabel("time (s)")
-    axc.legend(handles=[Patch(color=CLASS_COLOURS[n], label=n.replace("_", "-"))
-                        for n in GAIT_CLASSES], ncol=5, fontsize=7, loc="upper center",
+    handles = [Patch(color=CLASS_COLOURS[n], label=n.replace("_", "-")) for n in GAIT_CLASSES]
+    if any(held.values()):
+        handles.append(Patch(facecolor="#f4c7c3", edgecolor="#c0392b", hatch="///",
+                             label="leg held (perturbation)"))
+    axc.legend(handles=handles, ncol=len(handles), fontsize=7, loc="upper center",
                bbox_to_anchor=(0.5, -0.9), frameon=False)
     fig.subplots_adjust(left=0.08, right=0.98, top=0.86, bottom=0.24)
     return _save(fig, _out(run, path, "gait.png"))
