@@ -55,12 +55,18 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
          * foot by direct kinematics, Fig 4b), not the state of the tick it stopped in, so
          * that its neighbours see a leg that stands where it is. */
         const wn_vec2_t foot = wn_dk_foot(&n->cfg.geometry, sensors->joint_angle);
+        const wn_ms_t since = (wn_ms_t)(now - n->agent.touchdown_ms);
         for (i = 0; i < WN_JOINTS; i++) {
             n->out.joint_target[i] = n->hold[i];
         }
+        n->out.own.swing = 0; /* a stopped leg makes no return stroke, whatever it was doing */
         n->out.own.ground_contact = sensors->ground_contact;
         n->out.own.foot_x = foot.x;
         n->out.own.foot_z = foot.z;
+        n->out.own.pep_x = n->cfg.movement.pep_x;
+        n->out.own.ms_since_touchdown = (n->agent_ready && since < WN_MS_SINCE_TOUCHDOWN_MAX)
+                                            ? (uint16_t)since
+                                            : WN_MS_SINCE_TOUCHDOWN_MAX;
     } else {
         if (!n->agent_ready) {
             wn_agent_init(&n->agent, &n->cfg);

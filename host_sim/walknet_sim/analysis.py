@@ -377,9 +377,11 @@ def rule1_coupling(series: GaitSeries) -> dict[str, float | None]:
 
 
 def stance_foot_speed(series: GaitSeries) -> float | None:
-    """Mean backward speed of the feet relative to the body over ticks in stance with contact.
-
-    Equals the body speed when the feet do not slip; it can be had from can.log alone."""
+    """Mean backward speed of the feet relative to the body over ticks in stance with contact
+    (the firmware's foot point, the tibia tip), the one speed that can be had from can.log
+    alone. It is not the body speed: in the plant the foot is a circle that rolls as the tibia
+    turns in stance, so its centre moves by radius x tibia rate less than the body (about 9 %
+    at robot scale) even without slip."""
     if series.foot_x is None or series.n < 2:
         return None
     stance = ~series.swing

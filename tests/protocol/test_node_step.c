@@ -133,6 +133,11 @@ static void test_estop_holds_the_joints(void **st)
             const wn_vec2_t foot = wn_dk_foot(&node.cfg.geometry, sensors.joint_angle);
             assert_int_equal(node.out.own.foot_x, foot.x);
             assert_int_equal(node.out.own.foot_z, foot.z);
+            /* and a stopped leg: no return stroke, the default PEP, time running on */
+            assert_int_equal(node.out.own.swing, 0);
+            assert_int_equal(node.out.own.pep_x, node.cfg.movement.pep_x);
+            assert_int_equal(node.out.own.ms_since_touchdown,
+                             (uint16_t)(k * 10u - node.agent.touchdown_ms));
         }
     }
     memset(&f, 0, sizeof f); /* release from the body */
