@@ -29,7 +29,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 from pathlib import Path
 
 TARGETS = {"cm3_instructions_per_tick_max": 8000, "agent_ram_bytes": 1024, "flash_bytes": 16384}

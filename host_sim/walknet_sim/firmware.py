@@ -128,6 +128,12 @@ class Firmware:
         """wn_config_default(leg) as a nested dict: Q16 fields as floats (SI units)."""
         return _to_py(self.ffi, self.config_struct(leg)[0], self.ffi.typeof("wn_config_t"))
 
+    def speed_range(self) -> tuple[float, float]:
+        """The speed commands the firmware's defaults support (WN_SPEED_MIN/MAX), m/s."""
+        lo, hi = self.ffi.new("int32_t *"), self.ffi.new("int32_t *")
+        self.lib.wn_host_speed_range(lo, hi)
+        return from_q16(lo[0]), from_q16(hi[0])
+
     def node(self, leg: int | str, now_ms: int = 0, cfg=None) -> "LegNode":
         return LegNode(self, leg, now_ms, cfg)
 

@@ -34,8 +34,6 @@ from .scenario import Scenario, ScenarioError
 from .start import start_postures
 from .terrain import Flat, Irregular, Obstacle, Step, Terrain
 
-SPEED_RANGE_MPS = (0.03, 0.25)
-"""Supported range of the speed command (docs/simulator.md: where the gait holds up)."""
 
 TRACE_FLUSH_TICKS = 100
 """trace.csv is written in chunks of this many ticks, so a crashed run keeps its trace."""
@@ -237,7 +235,7 @@ class Run:
             "wall_time_s": wall_s,
             "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
             "speed_command_mps": sc.speed_mps,
-            "speed_range_mps": list(SPEED_RANGE_MPS),
+            "speed_range_mps": [round(v, 6) for v in self.fw.speed_range()],
             "terrain": sc.terrain.kind,
             "start": sc.start.mode,
             "body_distance_m": m.get("body_distance_m"),

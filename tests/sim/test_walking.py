@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from walknet_sim import analysis, scenario
-from walknet_sim.simulation import SPEED_RANGE_MPS, analyze_run, run_scenario
+from walknet_sim.firmware import Firmware
+from walknet_sim.simulation import analyze_run, run_scenario
 
 SLOW, MEDIUM, FAST = 0.05, 0.12, 0.25
 SETTLE_S = 10.0  # the start transient left out of the gait measures
@@ -43,7 +44,8 @@ def flat_runs(tmp_path_factory):
 
 
 def test_speeds_span_the_supported_range():
-    lo, hi = SPEED_RANGE_MPS
+    lo, hi = Firmware().speed_range()  # WN_SPEED_MIN/MAX of config.h
+    assert (lo, hi) == pytest.approx((0.03, 0.25), abs=1e-4)
     assert lo <= SLOW < MEDIUM < FAST <= hi
     assert SLOW - lo < 0.25 * (hi - lo) and hi - FAST < 0.25 * (hi - lo)
 

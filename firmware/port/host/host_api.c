@@ -45,3 +45,9 @@ size_t wn_host_node_offset(const char *field_name)
     }
     return (size_t)-1;
 }
+
+void wn_host_speed_range(int32_t *min_q16, int32_t *max_q16)
+{
+    *min_q16 = WN_SPEED_MIN;
+    *max_q16 = WN_SPEED_MAX;
+}

@@ -14,6 +14,9 @@
 size_t wn_host_sizeof(const char *type_name);
 /* offsetof the neighbour table and the agent output in wn_node_t (layout spot checks). */
 size_t wn_host_node_offset(const char *field_name);
+/* The speed commands the defaults support (WN_SPEED_MIN, WN_SPEED_MAX of config.h), Q16 m/s:
+ * macros do not cross the cffi boundary, so the simulator asks here. */
+void wn_host_speed_range(int32_t *min_q16, int32_t *max_q16);
 
 
 /*
