@@ -3,7 +3,12 @@
 # everything is already there. Runs apt-get as root (directly, or through sudo).
 set -euo pipefail
 pkgs=(build-essential gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev qemu-system-arm
-      python3 python3-venv python3-dev libffi-dev pkg-config can-utils)
+      python3 python3-venv python3-dev libffi-dev pkg-config can-utils
+      clang libclang-rt-14-dev cppcheck clang-tidy
+      openocd
+      qemu-system-x86 busybox-static)
+# clang + libclang-rt: libFuzzer harnesses (make fuzz); cppcheck, clang-tidy: make lint;
+# openocd: make flash; qemu-system-x86 + busybox-static: the SocketCAN VM test.
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
