@@ -122,3 +122,97 @@ const char *wn_leg_name(wn_leg_id_t leg)
     }
     return leg_names[leg];
 }
+
+/*
+ * wn_config_check: one table of legal ranges, read by the simulator's [controller] table
+ * (host_sim/walknet_sim/controller.py) through the host library, so that the ranges exist
+ * once. Bounds are inclusive, Q16 (or plain integers for the integer fields).
+ */
+typedef struct {
+    const char *name;
+    int32_t lo;
+    int32_t hi;
+} wn_range_t;
+
+static const char *check_ranges(const int32_t *values, const wn_range_t *ranges, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (values[i] < ranges[i].lo || values[i] > ranges[i].hi) {
+            return ranges[i].name;
+        }
+    }
+    return NULL;
+}
+
+const char *wn_config_check(const wn_config_t *cfg)
+{
+    const wn_movement_params_t *m = &cfg->movement;
+    const wn_coordination_params_t *c = &cfg->coordination;
+    const char *bad;
+    const int32_t move_v[] = {m->stance_height, m->pep_x, m->aep_x, m->swing_height,
+                              m->swing_speed, m->height_gain, m->ground_search,
+                              m->lowpass_tau_ms, (int32_t)m->control_period_ms,
+                              (int32_t)m->min_swing_ms};
+    static const wn_range_t move_r[] = {
+        {"movement.stance_height", WN_Q16_MILLI(10), WN_Q16_MILLI(1000)},
+        {"movement.pep_x", -WN_Q16_INT(1), WN_Q16_INT(1)},
+        {"movement.aep_x", -WN_Q16_INT(1), WN_Q16_INT(1)},
+        {"movement.swing_height", 0, WN_Q16_MILLI(500)},
+        {"movement.swing_speed", WN_Q16_MILLI(10), WN_Q16_INT(10)},
+        {"movement.height_gain", 0, WN_Q16_INT(1000)},
+        {"movement.ground_search", 0, WN_Q16_MILLI(500)},
+        {"movement.lowpass_tau_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
+        {"movement.control_period_ms", 1, 100},
+        {"movement.min_swing_ms", 0, 10000},
+    };
+    const int32_t coord_v[] = {c->r1_ipsi, c->r2_ipsi, c->r2_contra, c->bp_tau_low_ms,
+                               c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,
+                               c->r3_ipsi_log_v, c->r3_contra, c->r3_contra_start,
+                               c->r3_contra_v, c->r4_gain, c->r4_v, c->r4_max, c->v_ref,
+                               c->pep_min_x, c->min_step, c->r3_width, c->v_min_log};
+    static const wn_range_t coord_r[] = {
+        {"coordination.r1_ipsi", -WN_Q16_INT(1), 0},         /* rule 1 inhibits: PEP back */
+        {"coordination.r2_ipsi", 0, WN_Q16_INT(100)},        /* rule 2 excites: PEP forward */
+        {"coordination.r2_contra", 0, WN_Q16_INT(100)},
+        {"coordination.bp_tau_low_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
+        {"coordination.bp_tau_high_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
+        {"coordination.r3_ipsi", 0, WN_Q16_INT(1)},          /* rule 3 excites */
+        {"coordination.r3_ipsi_start", 0, WN_Q16_INT(1)},    /* a fraction of stance travel */
+        {"coordination.r3_ipsi_log_v", -WN_Q16_INT(10), WN_Q16_INT(10)},
+        {"coordination.r3_contra", 0, WN_Q16_INT(1)},
+        {"coordination.r3_contra_start", 0, WN_Q16_INT(1)},
+        {"coordination.r3_contra_v", -WN_Q16_INT(100), WN_Q16_INT(100)},
+        {"coordination.r4_gain", 0, WN_Q16_INT(10)},
+        {"coordination.r4_v", -WN_Q16_INT(100), WN_Q16_INT(100)},
+        {"coordination.r4_max", 0, WN_Q16_INT(1)},           /* clipped in the positive range */
+        {"coordination.v_ref", WN_Q16_MILLI(1), WN_Q16_INT(10)},
+        {"coordination.pep_min_x", -WN_Q16_INT(1), WN_Q16_INT(1)},
+        {"coordination.min_step", WN_Q16_MILLI(1), WN_Q16_INT(1)},
+        {"coordination.r3_width", WN_Q16_MILLI(1), WN_Q16_INT(1)},
+        {"coordination.v_min_log", WN_Q16_MILLI(1), WN_Q16_INT(10)},
+    };
+    const int32_t top_v[] = {(int32_t)cfg->state_net, (int32_t)cfg->mmc_iterations,
+                             cfg->mmc_tol, (int32_t)cfg->stale_after_ms};
+    const wn_range_t top_r[] = {
+        {"state_net", (int32_t)WN_STATE_NET_EXCITATORY, (int32_t)WN_STATE_NET_MIXED},
+        {"mmc_iterations", 1, 64},
+        {"mmc_tol", 0, WN_Q16_MILLI(10)},
+        /* a neighbour must be allowed to miss at least one of its cycles */
+        {"stale_after_ms", 2 * (int32_t)m->control_period_ms, 10000},
+    };
+    bad = check_ranges(move_v, move_r, sizeof move_r / sizeof move_r[0]);
+    if (bad == NULL) {
+        bad = check_ranges(coord_v, coord_r, sizeof coord_r / sizeof coord_r[0]);
+    }
+    if (bad == NULL) {
+        bad = check_ranges(top_v, top_r, sizeof top_r / sizeof top_r[0]);
+    }
+    if (bad == NULL && m->pep_x >= m->aep_x) {
+        bad = "movement.pep_x"; /* a power stroke runs from the AEP back to the PEP */
+    }
+    if (bad == NULL && c->pep_min_x > m->pep_x) {
+        bad = "coordination.pep_min_x";
+    }
+    return bad;
+}

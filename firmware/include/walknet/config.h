@@ -87,6 +87,13 @@ typedef struct {
 /* Fill cfg with the documented defaults for the given leg. */
 void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg);
 
+/* The legal range of every field that a user may change (a scenario's [controller] table,
+ * later a config page): NULL when cfg is usable, else the dotted name of the first field
+ * out of its range ("coordination.r1_ipsi"). The ranges are the ones the mechanisms are
+ * defined on (rule 1 moves the PEP back, so r1_ipsi <= 0; a fraction of the stance travel
+ * lies in 0..1; a time constant is positive), listed once in config.c. */
+const char *wn_config_check(const wn_config_t *cfg);
+
 /* Neighbour relations of the coordination network (Fig 5). WN_LEG_COUNT = none. */
 wn_leg_id_t wn_leg_rostral(wn_leg_id_t leg);       /* next leg in front, same side */
 wn_leg_id_t wn_leg_caudal(wn_leg_id_t leg);        /* next leg behind, same side */
