@@ -5,6 +5,7 @@
  * next tick sends fresh state anyway).
  */
 #include "walknet/node.h"
+#include "node_internal.h"
 
 #define WN_POLL_RX_MAX 64 /* bound the work of one tick: a babbling node cannot starve us */
 
@@ -19,7 +20,7 @@ void wn_node_poll(wn_node_t *n, const wn_port_t *port, const wn_sensors_t *senso
     wn_node_step(n, now, sensors);
     while (wn_node_tx_pop(n, &f)) {
         if (port->send(port->ctx, &f) < 0) {
-            n->tx_errors++;
+            wn_node_count(&n->tx_errors);
         }
     }
 }

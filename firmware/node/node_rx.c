@@ -9,13 +9,14 @@
  */
 #include "walknet/node.h"
 #include "walknet_dbc.h"
+#include "node_internal.h"
 
 static uint16_t sat_u16(wn_ms_t v)
 {
     return (v > 0xFFFFu) ? (uint16_t)0xFFFFu : (uint16_t)v;
 }
 
-void wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now)
+int wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now)
 {
     unsigned i;
     uint8_t *p = (uint8_t *)n;
@@ -23,6 +24,14 @@ void wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now)
         p[i] = 0; /* no libc needed on a board */
     }
     n->cfg = *cfg;
+    n->boot_ms = now;
+    n->last_step_ms = now;
+    if ((unsigned)cfg->leg >= (unsigned)WN_LEG_COUNT) {
+        /* Not a leg (leg 6 would get the body's node id and drop every body command as its
+         * own): inert, node id 0 (no DBC frame carries it), empty acceptance list. */
+        n->state = WN_NODE_FAULT;
+        return WN_NODE_ERR_LEG;
+    }
     n->node_id = WN_NODE_ID_OF_LEG(cfg->leg);
     /* The ids this leg needs: every emergency stop, the body command, every leg's state.
      * The own ids stay in the list so that an impostor is seen and counted (OWN_ID). */
@@ -38,9 +47,8 @@ void wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now)
         n->last_q[i] = cfg->geometry.q_rest[i];
     }
     n->state = WN_NODE_BOOT;
-    n->boot_ms = now;
-    n->last_step_ms = now;
     /* cmd stays {walk 0, speed 0}: stand until a BODY_COMMAND is heard. */
+    return 0;
 }
 
 int wn_node_accepts(const wn_node_t *n, uint32_t id)
@@ -86,7 +94,7 @@ int wn_can_id_known(uint32_t id)
 
 static wn_rx_result_t drop(wn_node_t *n, wn_drop_reason_t why)
 {
-    n->drops[why]++;
+    wn_node_count(&n->drops[why]);
     return WN_RX_DROPPED;
 }
 
@@ -106,7 +114,7 @@ static wn_rx_result_t accept_counter(wn_node_t *n, wn_link_t *l, uint8_t counter
     }
     l->heard = 1;
     l->last_rx_ms = now;
-    n->rx_ok++;
+    wn_node_count(&n->rx_ok);
     return WN_RX_ACCEPTED;
 }
 
@@ -142,6 +150,13 @@ static wn_rx_result_t rx_body_command(wn_node_t *n, wn_ms_t now, const uint8_t *
         n->body_rx.speed = wn_can_raw_to_speed(m.speed);
         n->body_valid = 1;
         n->cmd = n->body_rx;
+        if (!n->cmd.walk) {
+            n->cmd.speed = 0; /* stand: the agent does not use the speed */
+        } else if (n->cmd.speed < WN_SPEED_MIN || n->cmd.speed > WN_SPEED_MAX) {
+            /* The DBC carries up to 2.0 m/s; the gait is made for WN_SPEED_MIN..MAX. */
+            n->cmd.speed = (n->cmd.speed < WN_SPEED_MIN) ? WN_SPEED_MIN : WN_SPEED_MAX;
+            wn_node_count(&n->clipped);
+        }
     }
     return r;
 }
@@ -154,7 +169,7 @@ static wn_rx_result_t rx_emergency_stop(wn_node_t *n, uint32_t node, const uint8
     if (!walknet_dbc_emergency_stop_reason_is_in_range(m.reason)) {
         return drop(n, WN_DROP_RANGE);
     }
-    n->rx_ok++;
+    wn_node_count(&n->rx_ok);
     if (m.stop) {
         if (!n->estop) {
             n->estop = 1;
@@ -191,7 +206,7 @@ wn_rx_result_t wn_node_receive(wn_node_t *n, wn_ms_t now, const wn_can_frame_t *
         if (dlc < 0) {
             return drop(n, WN_DROP_UNKNOWN_ID);
         }
-        n->filtered++;
+        wn_node_count(&n->filtered);
         return WN_RX_FILTERED;
     }
     if ((int)f->dlc != dlc) {
@@ -217,16 +232,16 @@ void wn_node_update_links(wn_node_t *n, wn_ms_t now)
             e->age_ms = 0xFFFFu;
             continue;
         }
-        e->age_ms = sat_u16(now - l->last_rx_ms);
-        if ((wn_ms_t)(now - l->last_rx_ms) > n->cfg.stale_after_ms) {
+        e->age_ms = sat_u16(wn_node_age(now, l->last_rx_ms));
+        if (wn_node_age(now, l->last_rx_ms) > n->cfg.stale_after_ms) {
             if (e->valid) {
-                n->stale_events++;
+                wn_node_count(&n->stale_events);
             }
             e->valid = 0;
             l->heard = 0; /* the next frame starts a new sequence */
         }
     }
-    if (n->body.heard && (wn_ms_t)(now - n->body.last_rx_ms) > WN_NODE_BODY_TIMEOUT_MS) {
+    if (n->body.heard && wn_node_age(now, n->body.last_rx_ms) > WN_NODE_BODY_TIMEOUT_MS) {
         n->body.heard = 0;
         n->body_valid = 0;
     }

@@ -30,7 +30,7 @@ static void drop_uncollected(wn_node_t *n)
         if (WN_CAN_ID_FN(n->tx[i].id) == WN_CAN_FN_EMERGENCY_STOP) {
             n->tx[kept++] = n->tx[i];
         } else {
-            n->tx_errors++;
+            wn_node_count(&n->tx_errors);
         }
     }
     n->tx_count = (uint8_t)kept;
@@ -45,9 +45,12 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
 {
     unsigned i;
     wn_ms_t period = n->cfg.movement.control_period_ms ? n->cfg.movement.control_period_ms : 10u;
+    if (n->node_id == 0u) {
+        return; /* wn_node_init rejected the leg: an inert node steps nothing, sends nothing */
+    }
     drop_uncollected(n);
     if (n->stepped && (wn_ms_t)(now - n->last_step_ms) > period + period / 2u) {
-        n->overruns++;
+        wn_node_count(&n->overruns);
     }
     wn_node_update_links(n, now);
     if (n->estop) {
@@ -60,7 +63,7 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
             n->out.joint_target[i] = n->hold[i];
         }
         n->out.own.swing = 0; /* a stopped leg makes no return stroke, whatever it was doing */
-        n->out.own.ground_contact = sensors->ground_contact;
+        n->out.own.ground_contact = (uint8_t)(sensors->ground_contact ? 1u : 0u);
         n->out.own.foot_x = foot.x;
         n->out.own.foot_z = foot.z;
         n->out.own.pep_x = n->cfg.movement.pep_x;
@@ -77,7 +80,7 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
     for (i = 0; i < WN_JOINTS; i++) {
         n->last_q[i] = sensors->joint_angle[i];
     }
-    n->last_gc = sensors->ground_contact;
+    n->last_gc = (uint8_t)(sensors->ground_contact ? 1u : 0u);
     update_state(n);
     wn_node_queue_leg_state(n);
     if (!n->stepped) {

@@ -2,7 +2,7 @@
  * node_tx.c - the frames one leg node sends (can_protocol/walknet.dbc): LEG_STATE_<leg>
  * every control tick (the broadcast state of Fig 5), HEARTBEAT_<leg> (node state, firmware
  * version, uptime in ms), DIAGNOSTICS_<leg> (drop counters, stale neighbours, overruns,
- * tx errors; 32-bit counters go out saturated at 255) and EMERGENCY_STOP_<leg>.
+ * tx errors; the saturating 32-bit counters go out saturated at 255) and EMERGENCY_STOP_<leg>.
  * The transmit queue holds one tick's frames; a full queue counts a tx error.
  */
 #include "walknet/node.h"
@@ -18,8 +18,8 @@ static void queue(wn_node_t *n, uint32_t fn, uint8_t dlc, const uint8_t *data)
 {
     wn_can_frame_t *f;
     unsigned i;
-    if (n->tx_count >= WN_NODE_TX_QUEUE) {
-        n->tx_errors++;
+    if (n->tx_count >= WN_NODE_TX_QUEUE || n->node_id == 0u) {
+        wn_node_count(&n->tx_errors); /* full, or an inert node (init failed) */
         return;
     }
     f = &n->tx[n->tx_count++];

@@ -167,7 +167,8 @@ class LegNode:
         self._sensors = self.ffi.new("wn_sensors_t *")
         self._out = self.ffi.new("int32_t[]", OUT_WORDS)
         self._tx = self.ffi.new("uint8_t[]", TX_MAX * FRAME_RECORD.size)
-        self.lib.wn_node_init(self.node, self.cfg, now_ms & 0xFFFFFFFF)
+        if self.lib.wn_node_init(self.node, self.cfg, now_ms & 0xFFFFFFFF) != 0:
+            raise ValueError(f"wn_node_init rejected leg {self.cfg.leg} (WN_NODE_ERR_LEG)")
 
     # -- frames -------------------------------------------------------------------------
     def receive(self, can_id: int, data: bytes, now_ms: int, flags: int = 0) -> int:

@@ -26,7 +26,14 @@
  * Staleness: a neighbour not heard for more than cfg.stale_after_ms gets valid = 0 in the
  * neighbour table, which the coordination treats as "no influence"; BODY_COMMAND not
  * heard for WN_NODE_BODY_TIMEOUT_MS (or never) makes the agent stand (walk = 0: a swing
- * is finished first, then the leg holds its stance; speed 0).
+ * is finished first, then the leg holds its stance; speed 0). Ages are now - stamp of the
+ * frame; a frame stamped later than the step's time (a CAN interrupt that stamps after the
+ * loop read its clock) has age 0.
+ * BODY_COMMAND: with WALK = 1 the speed given to the agent is clipped to the supported
+ * WN_SPEED_MIN..WN_SPEED_MAX (config.h; the DBC carries up to 2.0 m/s), each clip counted in
+ * `clipped`; with WALK = 0 the agent is given speed 0.
+ * Counters (drops, filtered, rx_ok, clipped, stale_events, overruns, tx_errors) saturate at
+ * UINT32_MAX; the 8-bit DIAGNOSTICS fields saturate at 255.
  * EMERGENCY_STOP with STOP = 1 from any node latches at once: the agent is no longer
  * stepped and the joint targets stay at the joint angles measured in the last tick.
  * Only EMERGENCY_STOP with STOP = 0 from the body node releases it; the agent then
@@ -60,6 +67,7 @@
 #define WN_NODE_ALIVE_MAX_STEP 3u      /* up to two lost frames are tolerated */
 #define WN_NODE_ACCEPT_MAX 14u         /* 7 EMERGENCY_STOP + BODY_COMMAND + 6 LEG_STATE */
 #define WN_NODE_TX_QUEUE 4u            /* LEG_STATE + HEARTBEAT + DIAGNOSTICS + EMERGENCY_STOP */
+#define WN_NODE_ERR_LEG (-1)           /* wn_node_init: cfg->leg is not a leg (>= WN_LEG_COUNT) */
 
 /* Why a received frame was dropped (DIAGNOSTICS DROP_* signals). */
 typedef enum {
@@ -117,6 +125,7 @@ typedef struct {
     uint32_t drops[WN_DROP_REASONS];
     uint32_t filtered;
     uint32_t rx_ok;
+    uint32_t clipped;               /* accepted inputs clipped to the supported range (speed) */
     uint32_t stale_events;          /* valid 1 -> 0 transitions of neighbours */
     uint32_t overruns;              /* steps later than 1.5 control periods after the last */
     uint32_t tx_errors;             /* queue overflows, unsent frames, failed sends */
@@ -131,8 +140,10 @@ typedef struct {
     wn_can_frame_t tx[WN_NODE_TX_QUEUE];
 } wn_node_t;
 
-/* Set up the node of cfg->leg at time now (ms). Does not step or initialise the agent. */
-void wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now);
+/* Set up the node of cfg->leg at time now (ms). Does not step or initialise the agent.
+ * Returns 0, or WN_NODE_ERR_LEG if cfg->leg is not a leg: the node is then inert (state
+ * WN_NODE_FAULT, node id 0, accepts no frame, steps no agent, sends nothing). */
+int wn_node_init(wn_node_t *n, const wn_config_t *cfg, wn_ms_t now);
 /* 1 if id is in this node's acceptance list. */
 int wn_node_accepts(const wn_node_t *n, uint32_t id);
 /* 1 if id is a frame of walknet.dbc. */

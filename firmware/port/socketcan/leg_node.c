@@ -137,7 +137,10 @@ int main(int argc, char **argv)
     port.send = sock_send;
     port.receive = sock_receive;
     port.now_ms = mono_ms;
-    wn_node_init(&node, &cfg, mono_ms(NULL));
+    if (wn_node_init(&node, &cfg, mono_ms(NULL)) != 0) {
+        fprintf(stderr, "%s: leg %d is not a leg\n", argv[0], leg);
+        return 1;
+    }
     rc = open_socket(argv[1], &node, &ctx.fd);
     if (rc != 0) {
         return rc;
