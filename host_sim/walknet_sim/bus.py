@@ -80,7 +80,10 @@ class NodeBus:
         self.node, self.bus = node, bus
         self.pending: list[tuple[int, bytes]] = []
         self.sent = 0
-        self.out: list[int] = [0] * 10  # the last wn_host_step output words
+        # The last tick's output record (wn_host_out_t words, host_api.h); node.out_fields
+        # names them, for the host library and the emulated board alike.
+        self.out: list[int] = [0] * max(sl.stop for sl in node.out_fields.values())
+        self._targets = node.out_fields["joint_target"]
 
     def receive_all(self, now_ms: int) -> int:
         msgs = _pending(self.bus)
@@ -92,12 +95,11 @@ class NodeBus:
         q = joint_angles
         self.step_q16(now_ms, round(q[0] * 65536.0), round(q[1] * 65536.0), round(q[2] * 65536.0),
                       1 if ground_contact else 0)
-        o = self.out
-        return [o[0] / 65536.0, o[1] / 65536.0, o[2] / 65536.0]
+        return [w / 65536.0 for w in self.out[self._targets]]
 
     def step_q16(self, now_ms: int, q0: int, q1: int, q2: int, gc: int) -> None:
         """The tick with the joint angles already in Q16 (the simulator converts all legs at
-        once); the outputs are in self.out (wn_host_step's words)."""
+        once); the outputs are in self.out (wn_host_out_t words)."""
         self.receive_all(now_ms)
         self.out, self.pending = self.node.step_packed(now_ms, q0, q1, q2, gc)
 

@@ -41,7 +41,7 @@ HOST_PORT_INCLUDE = paths.ROOT / "firmware" / "port" / "host"
 CDEF_CACHE = paths.BUILD / "host" / "walknet_cdef.h"
 LAYOUT_CHECKED = ("wn_node_t", "wn_config_t", "wn_agent_t", "wn_agent_output_t", "wn_sensors_t",
                   "wn_body_command_t", "wn_leg_state_t", "wn_neighbour_table_t", "wn_can_frame_t",
-                  "wn_port_t", "wn_link_t")
+                  "wn_port_t", "wn_link_t", "wn_host_out_t")
 DROP_REASONS = ("dlc", "unknown_id", "range", "alive", "own_id")
 NODE_STATES = ("boot", "standby", "walking", "fault")
 
@@ -81,8 +81,26 @@ def _cdef_text() -> str:
 
 FRAME_RECORD = struct.Struct("<IBBxx8s")
 """A frame as host_api.h packs it: id, flags, dlc, 2 bytes padding, 8 data bytes."""
-OUT_WORDS = 10
 TX_MAX = 8
+OUT_STRUCT = "wn_host_out_t"
+"""The output record of one tick (host_api.h): the one seam between the harness and any
+firmware backend. Its field names and word offsets come from the header through cffi."""
+
+
+def out_layout(ffi: FFI) -> dict[str, slice]:
+    """Field name -> slice of words of wn_host_out_t, as the compiler laid it out. Every
+    field is int32_t (or an array of them), so the record reads as one array of words."""
+    layout = {}
+    for name, f in ffi.typeof(OUT_STRUCT).fields:
+        t = f.type
+        n = t.length if t.kind == "array" else 1
+        item = t.item if t.kind == "array" else t
+        if item.cname != "int32_t" or f.offset % 4:
+            raise RuntimeError(f"{OUT_STRUCT}.{name} is not int32_t words: the seam cannot be read as words")
+        layout[name] = slice(f.offset // 4, f.offset // 4 + n)
+    if ffi.sizeof(OUT_STRUCT) != 4 * max(s.stop for s in layout.values()):
+        raise RuntimeError(f"{OUT_STRUCT} has padding: the seam cannot be read as words")
+    return layout
 
 
 def pack_frame(can_id: int, flags: int, data: bytes) -> bytes:
@@ -107,6 +125,8 @@ class Firmware:
             raise FileNotFoundError(f"{path} missing: run `make host` (BUILD={paths.BUILD})")
         self.lib = self.ffi.dlopen(str(path))
         self.check_layout()
+        self.out_fields = out_layout(self.ffi)      # name -> slice of the output words
+        self.out_words = self.ffi.sizeof(OUT_STRUCT) // 4
 
     def check_layout(self) -> None:
         for t in LAYOUT_CHECKED:
@@ -165,7 +185,9 @@ class LegNode:
         self.node = self.ffi.new("wn_node_t *")
         self._frame = self.ffi.new("wn_can_frame_t *")
         self._sensors = self.ffi.new("wn_sensors_t *")
-        self._out = self.ffi.new("int32_t[]", OUT_WORDS)
+        self._out = self.ffi.new(OUT_STRUCT + " *")
+        self._out_words = self.ffi.cast("int32_t *", self._out)
+        self.out_fields, self._n_out = fw.out_fields, fw.out_words  # the seam (host_api.h)
         self._tx = self.ffi.new("uint8_t[]", TX_MAX * FRAME_RECORD.size)
         if self.lib.wn_node_init(self.node, self.cfg, now_ms & 0xFFFFFFFF) != 0:
             raise ValueError(f"wn_node_init rejected leg {self.cfg.leg} (WN_NODE_ERR_LEG)")
@@ -187,12 +209,12 @@ class LegNode:
         return self.lib.wn_host_receive_packed(self.node, now_ms & 0xFFFFFFFF, buf, count)
 
     def step_packed(self, now_ms: int, q0: int, q1: int, q2: int, gc: int) -> tuple[list[int], list[tuple[int, bytes]]]:
-        """One tick with Q16 joint angles: returns the output words (wn_host_step: joint
-        targets, swing, ground contact, foot x, foot z, PEP, AEP, estop; Q16 raw) and the
-        frames to send as (id, data)."""
+        """One tick with Q16 joint angles: returns the output words (wn_host_out_t of
+        host_api.h in field order, Firmware.out_fields names them) and the frames to send
+        as (id, data)."""
         n = self.lib.wn_host_step(self.node, now_ms & 0xFFFFFFFF, q0, q1, q2, gc, self._out,
                                   self._tx, TX_MAX)
-        out = self.ffi.unpack(self._out, OUT_WORDS)
+        out = self.ffi.unpack(self._out_words, self._n_out)
         if not n:
             return out, []
         raw = self.ffi.buffer(self._tx, n * FRAME_RECORD.size)[:]

@@ -133,6 +133,11 @@ class Run:
         rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
         rows[:, :, 1] = np.arange(6)  # the leg column: an index into LEGS
         nodebuses = [net.nodes[leg] for leg in LEGS]
+        # trace columns from the seam's named fields (swing, contact; foot x, z, PEP, AEP)
+        of = self.fw.out_fields
+        o_targets = of["joint_target"]
+        o_flags = [of[n].start for n in ("swing", "ground_contact")]
+        o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
         perturbations = bool(sc.perturbation)
         buffered = 0
         bar = None
@@ -158,9 +163,9 @@ class Run:
                     q16 = np.rint(q * 65536.0).astype(np.int64).tolist()  # the sensors' Q16
                     net.tick_q16(now_ms, q16, plant.ground_contact().tolist(), walk=True,
                                  speed=sc.speed_mps)
-                    # out words of wn_host_step: targets 0..2, swing, gc, foot x, z, PEP, AEP (Q16)
+                    # the output records (wn_host_out_t words, named by fw.out_fields)
                     out = np.array([nb.out for nb in nodebuses], dtype=np.float64)
-                    tq = out[:, 0:3] / 65536.0
+                    tq = out[:, o_targets] / 65536.0
                     if perturbations:
                         # A perturbation holds a leg's servos where they are: the controller
                         # keeps commanding, the leg does not follow (Fig 7a).
@@ -172,8 +177,8 @@ class Run:
                             del held[i]
                     r = rows[buffered]
                     r[:, 0] = t
-                    r[:, 2:4] = out[:, 3:5]
-                    r[:, 4:8] = out[:, 5:9] / 65536.0
+                    r[:, 2:4] = out[:, o_flags]
+                    r[:, 4:8] = out[:, o_lengths] / 65536.0
                     r[:, 8:11] = plant.body_pose()
                     r[:, 11:14] = q
                     r[:, 14:17] = tq

@@ -15,7 +15,7 @@ static const struct {
     SIZE_OF(wn_node_t),        SIZE_OF(wn_config_t),      SIZE_OF(wn_agent_t),
     SIZE_OF(wn_agent_output_t), SIZE_OF(wn_sensors_t),    SIZE_OF(wn_body_command_t),
     SIZE_OF(wn_leg_state_t),   SIZE_OF(wn_neighbour_table_t), SIZE_OF(wn_can_frame_t),
-    SIZE_OF(wn_port_t),        SIZE_OF(wn_link_t),
+    SIZE_OF(wn_port_t),        SIZE_OF(wn_link_t),        SIZE_OF(wn_host_out_t),
 };
 
 size_t wn_host_sizeof(const char *type_name)

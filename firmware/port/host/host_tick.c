@@ -42,7 +42,7 @@ uint32_t wn_host_receive_packed(wn_node_t *n, uint32_t now, const uint8_t *buf, 
 }
 
 uint32_t wn_host_step(wn_node_t *n, uint32_t now, int32_t q0, int32_t q1, int32_t q2, uint8_t gc,
-                      int32_t *out, uint8_t *tx, uint32_t tx_max)
+                      wn_host_out_t *out, uint8_t *tx, uint32_t tx_max)
 {
     wn_sensors_t s;
     wn_can_frame_t f;
@@ -52,16 +52,16 @@ uint32_t wn_host_step(wn_node_t *n, uint32_t now, int32_t q0, int32_t q1, int32_
     s.joint_angle[2] = q2;
     s.ground_contact = gc;
     wn_node_step(n, now, &s);
-    out[0] = n->out.joint_target[0];
-    out[1] = n->out.joint_target[1];
-    out[2] = n->out.joint_target[2];
-    out[3] = n->out.own.swing;
-    out[4] = n->out.own.ground_contact;
-    out[5] = n->out.own.foot_x;
-    out[6] = n->out.own.foot_z;
-    out[7] = n->out.own.pep_x;
-    out[8] = n->out.aep_x;
-    out[9] = n->estop;
+    out->joint_target[0] = n->out.joint_target[0];
+    out->joint_target[1] = n->out.joint_target[1];
+    out->joint_target[2] = n->out.joint_target[2];
+    out->swing = n->out.own.swing;
+    out->ground_contact = n->out.own.ground_contact;
+    out->foot_x = n->out.own.foot_x;
+    out->foot_z = n->out.own.foot_z;
+    out->pep_x = n->out.own.pep_x;
+    out->aep_x = n->out.aep_x;
+    out->estop = n->estop;
     while (k < tx_max && wn_node_tx_pop(n, &f)) {
         pack_frame(&f, tx + k * WN_HOST_FRAME_BYTES);
         k++;
