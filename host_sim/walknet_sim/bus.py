@@ -189,10 +189,14 @@ class LegNetwork:
     def __init__(self, fw: Optional[Firmware] = None, interface: str = DEFAULT_INTERFACE,
                  channel: str = DEFAULT_CHANNEL, log_path: Optional[Path] = None,
                  legs: Iterable[str] = LEGS, now_ms: int = 0, log_channel: Optional[str] = None,
-                 keep_frames: bool = True, **bus_kwargs):
+                 keep_frames: bool = True, configs: Optional[Mapping[str, object]] = None,
+                 **bus_kwargs):
+        # configs: leg -> wn_config_t (cffi) to use instead of wn_config_default (controller.py)
         self.fw = fw or Firmware()
         self.sniffer = Sniffer(interface, channel, log_path, log_channel, keep=keep_frames, **bus_kwargs)
-        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms), open_bus(interface, channel, **bus_kwargs))
+        configs = configs or {}
+        self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms, configs.get(leg)),
+                                   open_bus(interface, channel, **bus_kwargs))
                       for leg in legs}
         self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
         self.silenced: set[str] = set()

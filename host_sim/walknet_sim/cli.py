@@ -2,6 +2,7 @@
 
     walknet-sim run [--speed V] [--duration S] [--terrain KIND] [--terrain-seed N]
                     [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR] [--no-video]
+    walknet-sim sweep SWEEP.toml --out DIR [--workers N] [--engine local|dask] [--scheduler ADDR]
     walknet-sim analyze DIR
     walknet-sim sniff [--log FILE | --interface NAME --channel CH] [--count N]
 
@@ -34,6 +35,17 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-video", action="store_true", help="skip walk.gif")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim)")
+
+    sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each")
+    sw.add_argument("sweep_file", type=Path, help="TOML sweep file: [base], [grid], [random] (docs/sweeps.md)")
+    sw.add_argument("--out", type=Path, required=True, help="directory of results.parquet / results.csv")
+    sw.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    sw.add_argument("--engine", choices=("local", "dask"), default="local",
+                    help="local process pool (default) or a Dask distributed cluster")
+    sw.add_argument("--scheduler", help="address of a running Dask scheduler (with --engine dask)")
+    sw.add_argument("--keep-runs", action="store_true", help="keep each run's logs under OUT/runs/")
+    sw.add_argument("--retry-failed", action="store_true", help="run the failed rows of the table again")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     an = sub.add_parser("analyze", help="recompute the metrics of a run from can.log alone")
     an.add_argument("run_dir", type=Path)
@@ -115,6 +127,19 @@ def format_summary(s: dict) -> str:
     return "\n".join(lines)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import Sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise scenario_mod.ScenarioError("--workers: at least 1")
+    sweep = Sweep.load(args.sweep_file)
+    rows = run_sweep(sweep, args.out, workers=args.workers, engine=args.engine, scheduler=args.scheduler,
+                     keep_runs=args.keep_runs, retry_failed=args.retry_failed,
+                     progress=not args.no_progress)
+    wanted = {rid for rid, _, _ in sweep.runs}
+    return 1 if any(r.get("error") for r in rows if r["run_id"] in wanted) else 0
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
     from .simulation import analyze_run
 
@@ -133,7 +158,8 @@ def cmd_sniff(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "analyze": cmd_analyze, "sniff": cmd_sniff}[args.command](args)
+        return {"run": cmd_run, "sweep": cmd_sweep, "analyze": cmd_analyze,
+                "sniff": cmd_sniff}[args.command](args)
     except scenario_mod.ScenarioError as e:
         msg = str(e)
         for key, flag in scenario_mod.FLAGS.items():

@@ -33,6 +33,8 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [output]
     video = true
     frames_window_s = [4.0, 7.0]   # time window of frames.png
+    [controller.coordination] # the firmware's config fields, for every leg or one (controller.py)
+    r2_contra = 0.3
 """
 
 from __future__ import annotations
@@ -122,6 +124,7 @@ class Scenario:
     bus: Bus = field(default_factory=Bus)
     perturbation: list[Perturbation] = field(default_factory=list)
     output: Output = field(default_factory=Output)
+    controller: dict[str, Any] = field(default_factory=dict)  # controller.py: wn_config_t fields
 
     def to_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -187,8 +190,12 @@ def from_dict(data: dict[str, Any]) -> Scenario:
                 sc.perturbation.append(p)
         elif key in ("speed_mps", "duration_s"):
             setattr(sc, key, _check_type(key, value, float))
+        elif key == "controller":
+            from . import controller  # imports the firmware binding only when a table is given
+
+            sc.controller = controller.normalise(value)
         else:
-            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", *_TABLES]))
+            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", *_TABLES]))
             raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
     validate(sc)
     return sc

@@ -25,7 +25,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import analysis, canlog, plots, recorder
+from . import analysis, canlog, controller, plots, recorder
 from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
@@ -108,9 +108,14 @@ class Run:
         self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0,
                            joint_noise_rad=sc.sensors.joint_noise_rad, noise_seed=sc.sensors.seed)
         try:
+            configs = controller.configs(self.fw, sc.controller)  # None: the firmware's defaults
+        except ScenarioError:
+            self.plant.close()
+            raise
+        try:
             self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
                                   log_path=self.out / "can.log", log_channel="vcan0",
-                                  keep_frames=False)
+                                  keep_frames=False, configs=configs)
         except Exception as e:  # python-can raises many kinds for an interface it cannot open
             self.plant.close()
             raise ScenarioError(f"scenario key 'bus.interface': cannot open python-can interface "

@@ -1,0 +1,388 @@
+"""walknet-sim sweep: many runs of a scenario, on all local cores or on a Dask cluster.
+
+A sweep file (TOML):
+
+    [base]                       # any scenario keys (scenario.py), the same for every run
+    duration_s = 10.0
+    [grid]                       # dotted keys -> lists; the runs are the product of the lists
+    speed_mps = [0.1, 0.2]
+    "start.mode" = ["random"]
+    "start.seed" = [1, 2, 3]
+    "controller.coordination.r2_contra" = [0.2, 0.4]
+    [random]                     # optional, instead of or beside [grid]: n seeded samples
+    n = 100
+    seed = 7
+    "controller.coordination.r3_contra" = { min = 0.01, max = 0.05 }   # uniform
+    "start.seed" = { min = 1, max = 10000 }                              # integers: uniform ints
+
+With both tables every random sample is combined with every grid point. Every run is
+validated (scenario keys and the firmware's ranges, by name) before the first one starts.
+
+One row per run in DIR/results.parquet (pyarrow; pandas, polars and DuckDB read it) and
+DIR/results.csv: run_id (a hash of the run's full scenario), one column per swept key under
+its dotted name, every numeric summary metric of `walknet-sim run` (lists and tables
+flattened with dots: "gait_fractions.tripod", "steps_per_leg.R2"), wall_time_s and error.
+A run that fails is a row with its error. The tables are rewritten after every finished run,
+so an interrupted sweep keeps what it did; run again with the same --out and the runs already
+in the table are skipped (--retry-failed runs the failed ones again).
+
+Engines: "local" (a process pool of --workers processes, default all cores) or "dask"
+(distributed: --scheduler ADDRESS of a running cluster, e.g. SLURM through dask-jobqueue; without
+it a LocalCluster of --workers processes). Workers write no shared files: a run goes into a
+temporary directory of its worker, results come back as rows. --keep-runs keeps each run's
+directory (can.log, trace.csv, summary.json; no pictures) under DIR/runs/<run_id>/ on the
+machine of the worker that ran it.
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import hashlib
+import itertools
+import json
+import math
+import os
+import random
+import tempfile
+import time
+import tomllib
+import traceback
+from pathlib import Path
+from typing import Any, Iterable, Optional
+
+from . import scenario as scenario_mod
+from .scenario import ScenarioError
+
+RESULTS_PARQUET = "results.parquet"
+RESULTS_CSV = "results.csv"
+FIRST_COLUMNS = ("run_id", "error", "wall_time_s")
+SKIPPED_METRICS = ("speed_range_mps",)  # the same for every run: the firmware's constant
+
+
+class SweepError(ScenarioError):
+    """A sweep file that cannot run; the message names the offending key."""
+
+
+# -- the sweep file ---------------------------------------------------------------------
+
+def _set_dotted(data: dict, dotted: str, value: Any) -> None:
+    *path, last = dotted.split(".")
+    d = data
+    for p in path:
+        nxt = d.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise SweepError(f"sweep key '{dotted}': '{p}' is not a table")
+        d = nxt
+    d[last] = value
+
+
+def _sample(key: str, spec: Any, rng: random.Random) -> Any:
+    if not isinstance(spec, dict) or set(spec) != {"min", "max"}:
+        raise SweepError(f"sweep key 'random.{key}': expected {{ min = ..., max = ... }}, got {spec!r}")
+    lo, hi = spec["min"], spec["max"]
+    for v in (lo, hi):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise SweepError(f"sweep key 'random.{key}': min and max must be numbers, got {spec!r}")
+    if lo > hi:
+        raise SweepError(f"sweep key 'random.{key}': min > max")
+    if isinstance(lo, int) and isinstance(hi, int):
+        return rng.randint(lo, hi)
+    return rng.uniform(float(lo), float(hi))
+
+
+def expand(spec: dict) -> list[dict[str, Any]]:
+    """The runs of a sweep: a list of {dotted key: value}, in a fixed order."""
+    unknown = set(spec) - {"base", "grid", "random"}
+    if unknown:
+        raise SweepError(f"unknown sweep key '{sorted(unknown)[0]}' (known: base, grid, random)")
+    grid = spec.get("grid", {})
+    if not isinstance(grid, dict):
+        raise SweepError("sweep key 'grid': expected a table of dotted keys -> lists")
+    for k, v in grid.items():
+        if not isinstance(v, list) or not v:
+            raise SweepError(f"sweep key 'grid.{k}': expected a non-empty list, got {v!r}")
+    keys = list(grid)
+    points = [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+    rnd = spec.get("random")
+    if rnd is None:
+        return points
+    if not isinstance(rnd, dict) or "n" not in rnd:
+        raise SweepError("sweep key 'random': expected a table with n, seed and dotted keys")
+    n, seed = rnd.get("n"), rnd.get("seed", 0)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SweepError(f"sweep key 'random.n': a positive integer, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise SweepError(f"sweep key 'random.seed': an integer, got {seed!r}")
+    specs = {k: v for k, v in rnd.items() if k not in ("n", "seed")}
+    clash = set(specs) & set(grid)
+    if clash:
+        raise SweepError(f"sweep key '{sorted(clash)[0]}': in both [grid] and [random]")
+    rng = random.Random(seed)
+    samples = [{k: _sample(k, s, rng) for k, s in specs.items()} for _ in range(n)]
+    return [dict(p, **s) for s in samples for p in points]
+
+
+def scenario_dict(base: dict, settings: dict[str, Any]) -> dict:
+    data = copy.deepcopy(base)
+    for k, v in settings.items():
+        _set_dotted(data, k, v)
+    return data
+
+
+def run_id(data: dict) -> str:
+    """A run's identity: the hash of its whole scenario, so a changed base is a new run."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class Sweep:
+    """A loaded, validated sweep: its runs as (run_id, settings, scenario dict)."""
+
+    def __init__(self, spec: dict, source: str = "sweep"):
+        base = spec.get("base", {})
+        if not isinstance(base, dict):
+            raise SweepError("sweep key 'base': expected a table of scenario keys")
+        self.base = base
+        self.settings = expand(spec)
+        self.keys = list(dict.fromkeys(k for s in self.settings for k in s))
+        self.runs: list[tuple[str, dict, dict]] = []
+        seen = set()
+        fw = None
+        for i, s in enumerate(self.settings):
+            data = scenario_dict(base, s)
+            try:
+                sc = scenario_mod.from_dict(data)
+                if sc.controller:  # the ranges are the firmware's: check them now, not mid-sweep
+                    from . import controller
+                    from .firmware import Firmware
+
+                    fw = fw or Firmware()
+                    controller.configs(fw, sc.controller)
+            except ScenarioError as e:
+                raise SweepError(f"{source}, run {i} ({_describe(s)}): {e}") from None
+            rid = run_id(sc.to_dict())
+            if rid not in seen:
+                seen.add(rid)
+                self.runs.append((rid, s, data))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Sweep":
+        path = Path(path)
+        try:
+            spec = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise SweepError(f"sweep file not found: {path}") from None
+        except tomllib.TOMLDecodeError as e:
+            raise SweepError(f"sweep file {path}: {e}") from None
+        return cls(spec, source=str(path))
+
+
+def _describe(settings: dict) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in settings.items()) or "base"
+
+
+# -- one run ------------------------------------------------------------------------------
+
+def flatten_metrics(summary: dict, prefix: str = "") -> dict[str, float]:
+    """Every numeric value of a summary, nested tables and lists flattened with dots."""
+    out: dict[str, float] = {}
+    for k, v in summary.items():
+        name = prefix + str(k)
+        if name in SKIPPED_METRICS:
+            continue
+        if isinstance(v, bool):
+            out[name] = float(v)
+        elif isinstance(v, (int, float)):
+            out[name] = float(v)
+        elif isinstance(v, dict):
+            out.update(flatten_metrics(v, name + "."))
+        elif isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            out.update({f"{name}.{i}": float(x) for i, x in enumerate(v)})
+    return out
+
+
+def run_one(rid: str, settings: dict, data: dict, keep_dir: Optional[str] = None) -> dict[str, Any]:
+    """Run one scenario (no pictures, no progress bar) and return its row. Never raises:
+    a failure is a row with its error."""
+    from .simulation import run_scenario
+
+    row: dict[str, Any] = {"run_id": rid, "error": None}
+    row.update({k: v for k, v in settings.items()})
+    t0 = time.perf_counter()
+    try:
+        sc = scenario_mod.from_dict(data)
+        sc.output.video = False
+        if keep_dir:
+            out = Path(keep_dir) / rid
+            summary = run_scenario(sc, out, progress=False, pictures=False)
+        else:
+            with tempfile.TemporaryDirectory(prefix="walknet-sweep-") as tmp:
+                summary = run_scenario(sc, Path(tmp), progress=False, pictures=False)
+        row.update(flatten_metrics(summary))
+        row["error"] = summary.get("error")
+    except Exception as e:  # noqa: BLE001  (a sweep reports a broken run, it does not die of it)
+        row["error"] = f"{type(e).__name__}: {e}"
+        row["traceback"] = traceback.format_exc(limit=5)
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+# -- the table ------------------------------------------------------------------------------
+
+def _columns(rows: list[dict], keys: list[str]) -> list[str]:
+    rest = sorted({c for r in rows for c in r} - set(FIRST_COLUMNS) - set(keys))
+    return [*FIRST_COLUMNS, *keys, *rest]
+
+
+def _arrow_type(values: list):
+    import pyarrow as pa
+
+    kinds = {type(v) for v in values if v is not None}
+    if not kinds:
+        return pa.string()
+    if kinds <= {int}:
+        return pa.int64()
+    if kinds <= {int, float}:
+        return pa.float64()
+    if kinds <= {bool}:
+        return pa.bool_()
+    return pa.string()
+
+
+def write_tables(out_dir: Path, rows: list[dict], keys: list[str]) -> None:
+    """results.parquet and results.csv, each written to a temporary name and renamed, so a
+    crash never leaves half a table."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = _columns(rows, keys)
+    arrays = {}
+    for c in cols:
+        values = [r.get(c) for r in rows]
+        t = _arrow_type(values)
+        if t == pa.string():
+            values = [None if v is None else str(v) for v in values]
+        arrays[c] = pa.array(values, type=t)
+    table = pa.table(arrays)
+    tmp = out_dir / (RESULTS_PARQUET + ".tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, out_dir / RESULTS_PARQUET)
+    tmp = out_dir / (RESULTS_CSV + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: ("" if r.get(c) is None else r.get(c)) for c in cols})
+    os.replace(tmp, out_dir / RESULTS_CSV)
+
+
+def read_rows(out_dir: Path) -> list[dict]:
+    path = Path(out_dir) / RESULTS_PARQUET
+    if not path.exists():
+        return []
+    import pyarrow.parquet as pq
+
+    rows = pq.read_table(path).to_pylist()
+    for r in rows:  # parquet gives NaN-free None already; drop columns a row never had
+        for k in [k for k, v in r.items() if v is None and k not in FIRST_COLUMNS]:
+            del r[k]
+    return rows
+
+
+# -- engines ----------------------------------------------------------------------------------
+
+def _local(todo, workers: int, keep_dir: Optional[str]) -> Iterable[dict]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: a worker starts clean (no Box2D world or open bus inherited from this process)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        futures = {ex.submit(run_one, rid, s, d, keep_dir): (rid, s) for rid, s, d in todo}
+        try:
+            for fut in as_completed(futures):
+                yield _result(fut, *futures[fut])
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _result(fut, rid: str, settings: dict) -> dict:
+    """The row of a finished future; a worker that died (a crash in C, a lost Dask worker)
+    is an error row of its run, not the end of the sweep."""
+    try:
+        return fut.result()
+    except Exception as e:  # noqa: BLE001
+        return dict(settings, run_id=rid, error=f"worker failed: {type(e).__name__}: {e}")
+
+
+def _dask(todo, workers: int, scheduler: Optional[str], keep_dir: Optional[str]) -> Iterable[dict]:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futures = {client.submit(run_one, rid, s, d, keep_dir, key=f"walknet-run-{rid}", pure=False): (rid, s)
+                   for rid, s, d in todo}
+        for fut in as_completed(list(futures)):
+            yield _result(fut, *futures[fut])
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine: str = "local",
+              scheduler: Optional[str] = None, keep_runs: bool = False, retry_failed: bool = False,
+              progress: bool = True) -> list[dict]:
+    """Run what is not yet in DIR's table; returns every row of the table afterwards."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    workers = workers or os.cpu_count() or 1
+    if engine not in ("local", "dask"):
+        raise SweepError(f"--engine: local or dask, got {engine!r}")
+    if scheduler and engine != "dask":
+        raise SweepError("--scheduler needs --engine dask")
+    rows = read_rows(out_dir)
+    wanted = {rid for rid, _, _ in sweep.runs}
+    done = {r["run_id"] for r in rows if not (retry_failed and r.get("error"))}
+    rows = [r for r in rows if r["run_id"] in done]
+    todo = [(rid, s, d) for rid, s, d in sweep.runs if rid not in done]
+    (out_dir / "sweep.json").write_text(json.dumps(
+        {"base": sweep.base, "keys": sweep.keys, "runs": len(sweep.runs), "engine": engine,
+         "workers": workers}, indent=2, sort_keys=True) + "\n")
+    keep_dir = str((out_dir / "runs").resolve()) if keep_runs else None
+    bar = None
+    if progress and todo:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=len(todo), unit="run", desc="walknet-sim sweep")
+        except ImportError:
+            bar = None
+    results = _local(todo, workers, keep_dir) if engine == "local" else _dask(todo, workers, scheduler, keep_dir)
+    t0 = time.perf_counter()
+    try:
+        for row in results:
+            rows.append(row)
+            write_tables(out_dir, rows, sweep.keys)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    if not todo and rows:
+        write_tables(out_dir, rows, sweep.keys)
+    wall = time.perf_counter() - t0
+    mine = [r for r in rows if r["run_id"] in wanted]
+    failed = sum(1 for r in mine if r.get("error"))
+    sim = sum(r.get("sim_time_s") or 0.0 for r in mine if r["run_id"] in {t[0] for t in todo})
+    print(f"walknet-sim sweep: {len(todo)} run(s) now, {len(sweep.runs) - len(todo)} already in the table, "
+          f"{failed} failed; {wall:.1f} s wall, {sim / wall if wall > 0 and sim else math.nan:.1f} "
+          f"simulated s per wall s on {workers} worker(s) ({engine})")
+    print(f"results: {out_dir / RESULTS_PARQUET}, {out_dir / RESULTS_CSV}")
+    return rows
