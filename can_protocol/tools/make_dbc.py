@@ -22,6 +22,8 @@ F_EMERGENCY_STOP = 0x0
 F_BODY_COMMAND = 0x1
 F_LEG_STATE = 0x2
 F_DIAGNOSTICS = 0x5
+F_BOARD_DIAGNOSTICS = 0x6  # leg board port (firmware/port/stm32f103, docs/boards.md)
+NODE_UNCONFIGURED = 0  # a board without a valid config page: names no leg
 F_HEARTBEAT = 0x7
 
 CYCLE_MS = {"BODY_COMMAND": 20, "LEG_STATE": 10, "HEARTBEAT": 100, "DIAGNOSTICS": 1000}
@@ -93,6 +95,25 @@ def messages():
         ], f"Health of leg {leg}: dropped frames by reason (saturating counts since boot), bit i of "
            "STALE_NEIGHBOURS = leg i (L1..R3) not valid now, step overruns, failed sends.",
             CYCLE_MS["DIAGNOSTICS"], {}))
+    for node in ["UNCONFIGURED"] + LEGS:  # event: sent by a board with something to report
+        mid = F_BOARD_DIAGNOSTICS << 4 | (NODE_UNCONFIGURED if node == "UNCONFIGURED" else NODE_ID[node])
+        out.append((mid, f"BOARD_DIAGNOSTICS_{node}", 8, "Vector__XXX" if node == "UNCONFIGURED" else node, [
+            sg("CONFIG_STATUS", 0, 4, False, 1, 0, 0, 6, "", "BODY"),
+            sg("RESET_CAUSE", 4, 2, False, 1, 0, 0, 3, "", "BODY"),
+            sg("SENSOR_FAULT", 6, 1, False, 1, 0, 0, 1, "", "BODY"),
+            sg("SERVOS_ON", 7, 1, False, 1, 0, 0, 1, "", "BODY"),
+            sg("CAN_RX_OVERRUNS", 8, 8, False, 1, 0, 0, 255, "", "BODY"),
+            sg("CAN_TX_FAILURES", 16, 8, False, 1, 0, 0, 255, "", "BODY"),
+            sg("CAN_ERROR_PASSIVE", 24, 8, False, 1, 0, 0, 255, "", "BODY"),
+            sg("CAN_BUS_OFF", 32, 8, False, 1, 0, 0, 255, "", "BODY"),
+            sg("UID", 40, 24, False, 1, 0, 0, 16777215, "", "BODY"),
+        ], ("Board of no leg: its config page is missing or corrupt (CONFIG_STATUS), servos off; UID tells "
+            "the boards apart." if node == "UNCONFIGURED" else f"Board health of leg {node}")
+           + " Every 1000 ms while any field is non-zero; CAN counters saturate; UID = CRC32 of the chip id, "
+             "low 24 bits.", None,
+            {"CONFIG_STATUS": {0: "ok", 1: "missing", 2: "bad_magic", 3: "bad_version", 4: "bad_crc",
+                               5: "bad_leg", 6: "bad_calibration"},
+             "RESET_CAUSE": {0: "power_on", 1: "pin", 2: "watchdog", 3: "software"}}))
     for leg in LEGS:
         out.append((can_id(F_HEARTBEAT, leg), f"HEARTBEAT_{leg}", 7, leg, [
             sg("STATE", 0, 8, False, 1, 0, 0, 3, "", "BODY"),

@@ -81,6 +81,9 @@ int wn_can_expected_dlc(uint32_t id)
     if (fn == WN_CAN_FN_DIAGNOSTICS && leg) {
         return WALKNET_DBC_DIAGNOSTICS_L1_LENGTH;
     }
+    if (fn == WN_CAN_FN_BOARD_DIAGNOSTICS && (leg || node == WN_NODE_ID_UNCONFIGURED)) {
+        return WALKNET_DBC_BOARD_DIAGNOSTICS_L1_LENGTH;
+    }
     if (fn == WN_CAN_FN_HEARTBEAT && leg) {
         return WALKNET_DBC_HEARTBEAT_L1_LENGTH;
     }

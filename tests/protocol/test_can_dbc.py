@@ -16,7 +16,7 @@ def test_dbc_is_what_the_template_writes(tmp_path):
 
 def test_classic_frames_unique_ids(db):
     ids = [m.frame_id for m in db.messages]
-    assert len(ids) == len(set(ids)) == 7 + 1 + 3 * 6
+    assert len(ids) == len(set(ids)) == 7 + 1 + 3 * 6 + 7  # + BOARD_DIAGNOSTICS of 6 legs and of no leg
     for m in db.messages:
         assert not m.is_extended_frame and m.frame_id <= 0x7FF and m.length <= 8
 

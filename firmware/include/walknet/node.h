@@ -55,11 +55,13 @@
 #define WN_CAN_FN_BODY_COMMAND 0x1u
 #define WN_CAN_FN_LEG_STATE 0x2u
 #define WN_CAN_FN_DIAGNOSTICS 0x5u
+#define WN_CAN_FN_BOARD_DIAGNOSTICS 0x6u /* sent by a board port (docs/boards.md), not by the node */
 #define WN_CAN_FN_HEARTBEAT 0x7u
 #define WN_CAN_ID(fn, node) ((uint32_t)(((uint32_t)(fn) << 4) | (uint32_t)(node)))
 #define WN_CAN_ID_FN(id) (((uint32_t)(id) >> 4) & 0x7Fu)
 #define WN_CAN_ID_NODE(id) ((uint32_t)(id) & 0x0Fu)
 #define WN_NODE_ID_BODY 7u
+#define WN_NODE_ID_UNCONFIGURED 0u /* a board without a valid config page (BOARD_DIAGNOSTICS only) */
 #define WN_NODE_ID_OF_LEG(leg) ((uint8_t)((unsigned)(leg) + 1u))
 
 #define WN_FW_VERSION 0x0100u          /* HEARTBEAT FW_VERSION: major << 8 | minor (1.0) */
