@@ -88,7 +88,10 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
      * (4 changed the coxa choice enough to fail the Box2D left-obstacle test.) */
     cfg->mmc_iterations = 5;
     cfg->mmc_tol = (wn_q16_t)13;            /* 0.2 mm = 13 LSB */
-    cfg->stale_after_ms = 50;
+    /* 20 ms = 2 control periods: stale at the third tick without a frame, exactly when more
+     * frames are missing than the ALIVE check tolerates (WN_NODE_ALIVE_MAX_STEP 3), so a
+     * silent neighbour stops influencing within 3 ticks (issue 9, docs/faults.md). */
+    cfg->stale_after_ms = 20;
 }
 
 wn_leg_id_t wn_leg_rostral(wn_leg_id_t leg)

@@ -113,7 +113,11 @@ static wn_rx_result_t accept_counter(wn_node_t *n, wn_link_t *l, uint8_t counter
     int ok = counter_ok(l, counter);
     l->counter = counter; /* resynchronise either way */
     if (!ok) {
+        l->confirm = (uint8_t)WN_NODE_CONFIRM_FRAMES; /* not trusted until it is in sequence */
         return drop(n, WN_DROP_ALIVE);
+    }
+    if (l->confirm != 0u) {
+        l->confirm--;
     }
     l->heard = 1;
     l->last_rx_ms = now;
@@ -131,7 +135,9 @@ static wn_rx_result_t rx_leg_state(wn_node_t *n, wn_ms_t now, uint32_t node, con
         return drop(n, WN_DROP_RANGE);
     }
     r = accept_counter(n, &n->link[leg], alive, now);
-    if (r == WN_RX_ACCEPTED) {
+    if (n->link[leg].confirm != 0u) {
+        n->nb.leg[leg].valid = 0; /* a jump, or not yet confirmed after one: no influence */
+    } else if (r == WN_RX_ACCEPTED) {
         n->nb.leg[leg].state = s;
         n->nb.leg[leg].valid = 1;
         n->nb.leg[leg].age_ms = 0;
@@ -241,7 +247,8 @@ void wn_node_update_links(wn_node_t *n, wn_ms_t now)
                 wn_node_count(&n->stale_events);
             }
             e->valid = 0;
-            l->heard = 0; /* the next frame starts a new sequence */
+            l->heard = 0;   /* the next frame starts a new sequence */
+            l->confirm = 0; /* with any counter, trusted at once */
         }
     }
     if (n->body.heard && wn_node_age(now, n->body.last_rx_ms) > WN_NODE_BODY_TIMEOUT_MS) {

@@ -137,14 +137,66 @@ static void test_alive_counter(void **st)
     assert_int_equal(wn_node_receive(&node, 1030, &f), WN_RX_DROPPED);
     assert_int_equal(node.drops[WN_DROP_ALIVE], 1);
     assert_int_equal(node.nb.leg[WN_LEG_R1].state.foot_x, 0); /* not applied */
-    f = leg_state_frame(WN_LEG_R1, 3, 0); /* +3: two frames lost, tolerated */
+    f = leg_state_frame(WN_LEG_R1, 3, 0); /* +3: in sequence, but 1 of 2 after the jump */
     assert_int_equal(wn_node_receive(&node, 1040, &f), WN_RX_ACCEPTED);
-    f = leg_state_frame(WN_LEG_R1, 7, 0); /* +4: a jump */
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 0);
+    f = leg_state_frame(WN_LEG_R1, 4, 0); /* 2 of 2: trusted again */
+    assert_int_equal(wn_node_receive(&node, 1045, &f), WN_RX_ACCEPTED);
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 1);
+    f = leg_state_frame(WN_LEG_R1, 7, 0); /* +3: two frames lost, tolerated */
+    assert_int_equal(wn_node_receive(&node, 1048, &f), WN_RX_ACCEPTED);
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 1);
+    f = leg_state_frame(WN_LEG_R1, 11, WN_Q16_MILLI(30)); /* +4: a jump, no influence at once */
     assert_int_equal(wn_node_receive(&node, 1050, &f), WN_RX_DROPPED);
     assert_int_equal(node.drops[WN_DROP_ALIVE], 2);
-    f = leg_state_frame(WN_LEG_R1, 8, WN_Q16_MILLI(20)); /* resynchronised on 7 */
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 0);
+    f = leg_state_frame(WN_LEG_R1, 12, WN_Q16_MILLI(10)); /* resynchronised on 11, 1 of 2 */
     assert_int_equal(wn_node_receive(&node, 1060, &f), WN_RX_ACCEPTED);
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 0);
+    assert_int_equal(node.nb.leg[WN_LEG_R1].state.foot_x, 0); /* not applied */
+    f = leg_state_frame(WN_LEG_R1, 13, WN_Q16_MILLI(20));
+    assert_int_equal(wn_node_receive(&node, 1070, &f), WN_RX_ACCEPTED);
+    assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 1);
     assert_int_equal(node.nb.leg[WN_LEG_R1].state.foot_x, WN_Q16_MILLI(20));
+}
+
+/* Two boards sending one leg's LEG_STATE (a rogue, issue 9): their counters interleave, and
+ * whatever the offset between them the entry is not valid from the second tick on while
+ * both send (the rogue's first frame may look like a sender that lost two frames); it is
+ * valid again two frames after the rogue stops. */
+static void test_two_senders_on_one_id_are_not_trusted(void **st)
+{
+    wn_can_frame_t f;
+    unsigned offset, k;
+    uint8_t real = 5;
+    (void)st;
+    for (offset = 0; offset < 16; offset++) {
+        setup_node(WN_LEG_R2);
+        real = 5;
+        f = leg_state_frame(WN_LEG_R1, real, WN_Q16_MILLI(10));
+        wn_node_receive(&node, 1000, &f);
+        assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 1);
+        for (k = 1; k <= 40; k++) {
+            uint8_t rogue = (uint8_t)((real + offset) & 0x0Fu);
+            real = (uint8_t)((real + 1u) & 0x0Fu);
+            f = leg_state_frame(WN_LEG_R1, real, WN_Q16_MILLI(10));
+            wn_node_receive(&node, 1000 + 10 * k, &f);
+            f = leg_state_frame(WN_LEG_R1, rogue, WN_Q16_MILLI(90)); /* the rogue's state */
+            wn_node_receive(&node, 1000 + 10 * k, &f);
+            wn_node_update_links(&node, 1000 + 10 * k);
+            if (k >= 2) { /* the rogue's first frame may pass as a gap of lost frames */
+                assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 0);
+            }
+        }
+        assert_true(node.drops[WN_DROP_ALIVE] >= 38);
+        for (k = 41; k <= 43; k++) { /* the rogue is gone: trusted again after two frames */
+            real = (uint8_t)((real + 1u) & 0x0Fu);
+            f = leg_state_frame(WN_LEG_R1, real, WN_Q16_MILLI(10));
+            wn_node_receive(&node, 1000 + 10 * k, &f);
+            wn_node_update_links(&node, 1000 + 10 * k);
+        }
+        assert_int_equal(node.nb.leg[WN_LEG_R1].valid, 1);
+    }
 }
 
 /* Each malformed kind is counted under its own reason and changes nothing else. */
@@ -299,6 +351,7 @@ int main(void)
         cmocka_unit_test(test_neighbour_state_reaches_table),
         cmocka_unit_test(test_silent_neighbour_goes_stale),
         cmocka_unit_test(test_alive_counter),
+        cmocka_unit_test(test_two_senders_on_one_id_are_not_trusted),
         cmocka_unit_test(test_malformed_frames_dropped_by_reason),
         cmocka_unit_test(test_known_but_unneeded_is_filtered),
         cmocka_unit_test(test_known_ids),

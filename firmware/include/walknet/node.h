@@ -23,6 +23,13 @@
  *     sender's last frame: ALIVE (the frame is dropped, its counter becomes the reference,
  *     so the sender's next frame is accepted again). The first frame of a sender that is
  *     new or stale is accepted with any counter.
+ *   - after an ALIVE jump the sender is not trusted (issue 9, docs/faults.md): a LEG_STATE
+ *     sender's entry is valid = 0 at once, and a frame is applied again only once
+ *     WN_NODE_CONFIRM_FRAMES frames in a row followed in sequence. A second board sending
+ *     the same id (a rogue, or two boards configured as one leg) interleaves two counter
+ *     sequences, which can never give two steps in a row of 1..3, so its id stays
+ *     untrusted (no influence, in STALE_NEIGHBOURS) until only one sender is left; a
+ *     sender that reset (its counter restarted) is trusted again two frames later.
  * Staleness: a neighbour not heard for more than cfg.stale_after_ms gets valid = 0 in the
  * neighbour table, which the coordination treats as "no influence"; BODY_COMMAND not
  * heard for WN_NODE_BODY_TIMEOUT_MS (or never) makes the agent stand (walk = 0: a swing
@@ -67,6 +74,7 @@
 #define WN_FW_VERSION 0x0100u          /* HEARTBEAT FW_VERSION: major << 8 | minor (1.0) */
 #define WN_NODE_BODY_TIMEOUT_MS 100u   /* 5 BODY_COMMAND cycles of 20 ms */
 #define WN_NODE_ALIVE_MAX_STEP 3u      /* up to two lost frames are tolerated */
+#define WN_NODE_CONFIRM_FRAMES 2u      /* in-sequence frames that restore trust after a jump */
 #define WN_NODE_ACCEPT_MAX 14u         /* 7 EMERGENCY_STOP + BODY_COMMAND + 6 LEG_STATE */
 #define WN_NODE_TX_QUEUE 4u            /* LEG_STATE + HEARTBEAT + DIAGNOSTICS + EMERGENCY_STOP */
 #define WN_NODE_ERR_LEG (-1)           /* wn_node_init: cfg->leg is not a leg (>= WN_LEG_COUNT) */
@@ -100,6 +108,7 @@ typedef struct {
     wn_ms_t last_rx_ms; /* time of the last accepted frame */
     uint8_t counter;    /* its last ALIVE / COUNTER value (also after a dropped jump) */
     uint8_t heard;      /* 1 once a frame was accepted; 0 again once stale */
+    uint8_t confirm;    /* in-sequence frames still needed after an ALIVE jump (0 = trusted) */
 } wn_link_t;
 
 typedef struct {
