@@ -33,6 +33,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [output]
     video = true
     frames_window_s = [4.0, 7.0]   # time window of frames.png
+    settle_s = 0.0            # gait measures (not falls, regularity, recovery) skip this start, s
     [controller.coordination] # the firmware's config fields, for every leg or one (controller.py)
     r2_contra = 0.3
 """
@@ -111,6 +112,7 @@ class Perturbation:
 class Output:
     video: bool = True
     frames_window_s: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    settle_s: float = 0.0  # the gait measures leave out the first settle_s (the start transient)
 
 
 @dataclass
@@ -234,6 +236,8 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError("scenario key 'physics.hz': a multiple of 100 from 100 to 10000 (the control rate is 100 Hz)")
     if not 0.0 <= sc.sensors.joint_noise_rad <= 0.05:
         raise ScenarioError("scenario key 'sensors.joint_noise_rad': from 0 to 0.05 rad")
+    if not 0.0 <= sc.output.settle_s < sc.duration_s:
+        raise ScenarioError("scenario key 'output.settle_s': from 0 to less than duration_s")
     if not 1 <= sc.physics.substeps <= 16:
         raise ScenarioError("scenario key 'physics.substeps': from 1 to 16")
     for i, p in enumerate(sc.perturbation):

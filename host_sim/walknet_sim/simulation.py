@@ -25,7 +25,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import analysis, canlog, controller, plots, recorder
+from . import analysis, canlog, controller, plots, recorder, recovery
 from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
@@ -233,7 +233,10 @@ class Run:
     def _finish(self, wall_s: float, error: Optional[str], trace: np.ndarray) -> dict[str, Any]:
         sc = self.sc
         try:
-            m = analysis.metrics_from_series(self._series(trace))
+            series = self._series(trace)
+            settle = sc.output.settle_s
+            m = analysis.metrics_from_series(series.window(series.t[0] + settle, None) if settle > 0 else series)
+            m.update(recovery.summary_measures(series, sc.perturbation))  # the whole run
         except Exception as e:  # an empty or cut trace: the summary still says what happened
             m = {}
             error = error or f"analysis failed: {type(e).__name__}: {e}"
@@ -257,11 +260,20 @@ class Run:
             "stance_duration_s": m.get("stance_duration_s"),
             "mean_swing_duration_s": m.get("mean_swing_duration_s"),
             "mean_stance_duration_s": m.get("mean_stance_duration_s"),
+            "mean_period_s": m.get("mean_period_s"),
+            "mean_duty_factor": m.get("mean_duty_factor"),
             "duty_factor": m.get("duty_factor"),
             "gait_fractions": m.get("gait_fractions"),
             "tripod_coordination_strength": m.get("tripod_coordination_strength"),
             "phase_ipsilateral": m.get("phase_ipsilateral"),
             "phase_contralateral": m.get("phase_contralateral"),
+            # recovery.py: since when the walk is regular, hanging legs, recovery from holds
+            "regular_from_s": m.get("regular_from_s"),
+            "steps_to_regular": m.get("steps_to_regular"),
+            "neighbour_overlap_s": m.get("neighbour_overlap_s"),
+            "hanging_swing_s": m.get("hanging_swing_s"),
+            "max_recovery_steps": m.get("max_recovery_steps"),
+            "recovery": m.get("recovery"),
             "max_joint_separation_m": rep["max_joint_separation_m"],
             "frames_on_bus": sniffer.count,
             "bus_load_500k": sniffer.bits / sim_s / 500_000 if sim_s > 0 else 0.0,
