@@ -16,3 +16,38 @@ BOARD_PORTABLE_SRC := $(addprefix $(BOARD_SRC_DIR)/,board_config.c calib.c crc32
 HOST_EXTRA_SRC += $(BOARD_PORTABLE_SRC)
 TEST_CFLAGS += -I$(BOARD_SRC_DIR)
 $(patsubst %.c,$(BUILD)/host/extra/%.o,$(BOARD_PORTABLE_SRC)): $(wildcard $(BOARD_SRC_DIR)/*.h)
+
+# ---- the board image ----
+BOARD_HW_SRC := $(addprefix $(BOARD_SRC_DIR)/,boot_stub.c startup.c clock.c can_bxcan.c leg_io.c board_diag.c main.c)
+BOARD_SRC    := $(BOARD_HW_SRC) $(BOARD_PORTABLE_SRC) $(CORE_SRC) $(sort $(wildcard firmware/node/*.c)) $(BUILD)/gen/walknet_dbc.c
+BOARD_OBJ    := $(patsubst %.c,$(BOARD_DIR)/obj/%.o,$(BOARD_SRC))
+BOARD_LDS    := $(BOARD_SRC_DIR)/stm32f103cb.ld
+BOARD_ELF    := $(BOARD_DIR)/walknet-leg.elf
+BOARD_PREFIX ?= arm-none-eabi-
+# The project's warnings, the core's float poison (WN_CORE_BUILD) for every file of the
+# image (see mk/arm.mk for why string.h is pre-included), Cortex-M3 Thumb, size first.
+BOARD_CFLAGS := $(WN_CFLAGS_COMMON) -I$(BOARD_SRC_DIR) -Ifirmware/node -mthumb -mcpu=cortex-m3 -Os -g \
+                -ffunction-sections -fdata-sections -DWN_CORE_BUILD -include string.h
+BOARD_LDFLAGS := -mthumb -mcpu=cortex-m3 -nostartfiles --specs=nano.specs -Wl,--gc-sections \
+                 -Wl,--no-warn-rwx-segments -T $(BOARD_LDS)
+
+$(BOARD_DIR)/obj/%.o: %.c $(wildcard firmware/include/walknet/*.h $(BOARD_SRC_DIR)/*.h firmware/node/*.h) \
+		$(GEN_HEADERS) | $(DEBIAN_STAMP)
+	@mkdir -p $(dir $@)
+	$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) -c $< -o $@
+
+$(BOARD_ELF): $(BOARD_OBJ) $(BOARD_LDS)
+	$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -Wl,-Map=$(@:.elf=.map) -o $@ $(BOARD_OBJ)
+	$(BOARD_PREFIX)size $@
+
+# .bin and .hex from 0x08000000 (boot stub + application; the gap to 0x08002000 is 0xFF,
+# as erased flash), and the application alone from 0x08002000 for the CAN bootloader.
+$(BOARD_DIR)/walknet-leg.bin: $(BOARD_ELF)
+	$(BOARD_PREFIX)objcopy -O binary --gap-fill 0xFF $< $@
+$(BOARD_DIR)/walknet-leg.hex: $(BOARD_ELF)
+	$(BOARD_PREFIX)objcopy -O ihex $< $@
+$(BOARD_DIR)/walknet-leg-app.bin: $(BOARD_ELF)
+	$(BOARD_PREFIX)objcopy -O binary --remove-section .boot $< $@
+
+.PHONY: board
+board: $(BOARD_ELF) $(BOARD_DIR)/walknet-leg.bin $(BOARD_DIR)/walknet-leg.hex $(BOARD_DIR)/walknet-leg-app.bin
