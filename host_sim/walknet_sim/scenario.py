@@ -15,7 +15,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     length_m = 0.15           # obstacle length along x, m
     side = "both"             # left | right | both: which tracks carry the feature
     [start]
-    mode = "default"          # default | same-x | random
+    mode = "random"           # random | tripod | same-x (start.py); random is the default
     seed = 1                  # random: start positions
     [physics]
     hz = 500                  # physics steps per second (a multiple of 100)
@@ -58,7 +58,9 @@ FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--
          "bus.interface": "--bus-interface"}
 """The command-line flag that sets each scenario key, so that an error can name both."""
 TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
-START_MODES = ("default", "same-x", "random")
+START_MODES = ("random", "tripod", "same-x")
+"""The default start is a seeded random stand, one that does not contain the answer (the
+tripod stand of earlier versions puts the legs where a tripod gait has them)."""
 SIDES = ("left", "right", "both")
 
 
@@ -79,7 +81,7 @@ class Terrain:
 
 @dataclass
 class Start:
-    mode: str = "default"
+    mode: str = "random"
     seed: int = 1
 
 

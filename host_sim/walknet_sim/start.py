@@ -3,11 +3,13 @@
 These are initial physical conditions of the plant, not part of the controller: each
 agent reads its own joint angles at its first tick and decides from them (on the
 ground -> power stroke). Modes:
-  default  a staggered stand: alternate legs of a side at +-0.4 of the half stroke,
-           the right side mirrored (a comfortable posture, like a robot put down);
+  random   (the default) every foot uniform in [PEP + 5 mm, AEP - 5 mm], from a seeded
+           generator: a start that does not contain the answer;
+  tripod   a staggered stand: alternate legs of a side at +-0.4 of the half stroke, the
+           right side mirrored, so the legs stand where a tripod gait has them (the default
+           of earlier versions);
   same-x   contralateral legs at the same x (Fig 7b): L1 = R1 forward, L2 = R2 mid,
-           L3 = R3 back, so contralateral neighbours reach their PEP together;
-  random   every foot uniform in [PEP + 5 mm, AEP - 5 mm], from a seeded generator.
+           L3 = R3 back, so contralateral neighbours reach their PEP together.
 Joint angles come from a closed-form inverse kinematics of the femur-tibia pair with
 the coxa at its rest angle (the knee-forward branch of the rest posture).
 """
@@ -45,7 +47,7 @@ def start_feet(mode: str, seed: int, pep_x: float, aep_x: float) -> list[float]:
     """Foot x (relative to each hip) of L1 L2 L3 R1 R2 R3."""
     half = (aep_x - pep_x) / 2.0
     mid = (aep_x + pep_x) / 2.0
-    if mode == "default":
+    if mode == "tripod":
         left = [mid + 0.4 * half, mid - 0.4 * half, mid + 0.4 * half]
         right = [mid - 0.4 * half, mid + 0.4 * half, mid - 0.4 * half]
         return left + right
