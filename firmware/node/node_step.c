@@ -108,6 +108,12 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
 void wn_node_request_estop(wn_node_t *n, uint8_t reason)
 {
     unsigned i;
+    if (!walknet_dbc_emergency_stop_l1_reason_is_in_range(reason)) {
+        /* A stop is never lost to a bad argument, but our frame must be one that the others
+         * accept (they drop a REASON outside the DBC range): an unknown reason is a fault of
+         * this node. */
+        reason = WALKNET_DBC_EMERGENCY_STOP_L1_REASON_NODE_FAULT_CHOICE;
+    }
     if (!n->estop) {
         n->estop = 1;
         n->estop_reason = reason;

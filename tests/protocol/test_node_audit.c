@@ -12,6 +12,9 @@
  *      fall from 255 to 0);
  *   5. a walking BODY_COMMAND speed outside WN_SPEED_MIN..WN_SPEED_MAX reaches the agent
  *      clipped, and the clip is counted.
+ * And what tests/fuzz/ found since (each a test here too):
+ *   6. wn_node_request_estop with a reason outside the DBC's REASON values sent a stop that
+ *      every other node dropped as RANGE (fuzz_node_rx): it now goes out as node_fault.
  * Rules in walknet/node.h and docs/can_protocol.md.
  */
 #include <setjmp.h>
@@ -320,6 +323,33 @@ static void test_body_speed_clipped_to_supported_range(void **st)
     assert_int_equal(node.state, WN_NODE_WALKING);
 }
 
+/* 6. The stop a leg requests must be a frame the others accept, whatever the reason given. */
+static void test_requested_estop_with_unknown_reason_is_accepted_by_all(void **st)
+{
+    static wn_node_t other;
+    wn_config_t ocfg;
+    wn_can_frame_t f;
+    unsigned reason, seen;
+    (void)st;
+    wn_config_default(&ocfg, WN_LEG_L1);
+    for (reason = 0; reason < 256u; reason += 17u) {
+        assert_int_equal(setup_leg(WN_LEG_R1, 0), 0);
+        assert_int_equal(wn_node_init(&other, &ocfg, 0), 0);
+        wn_node_request_estop(&node, (uint8_t)reason);
+        seen = 0;
+        while (wn_node_tx_pop(&node, &f)) {
+            assert_int_equal(f.id, WN_CAN_ID(WN_CAN_FN_EMERGENCY_STOP, 4));
+            assert_int_equal(f.data[1], reason <= 4u ? reason : 2u); /* else node_fault */
+            assert_int_equal(wn_node_receive(&other, 0, &f), WN_RX_ACCEPTED);
+            assert_int_equal(other.estop, 1);
+            assert_int_equal(other.estop_reason, f.data[1]);
+            seen++;
+        }
+        assert_int_equal(seen, 1);
+        assert_int_equal(node.estop_reason, reason <= 4u ? reason : 2u);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -329,6 +359,7 @@ int main(void)
         cmocka_unit_test(test_init_rejects_a_leg_that_is_not_one),
         cmocka_unit_test(test_counters_saturate),
         cmocka_unit_test(test_body_speed_clipped_to_supported_range),
+        cmocka_unit_test(test_requested_estop_with_unknown_reason_is_accepted_by_all),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -168,7 +168,8 @@ void wn_node_update_links(wn_node_t *n, wn_ms_t now);
 /* One control tick: links, agent (unless stopped), LEG_STATE and due heartbeat/diagnostics
  * queued. Frames still queued from the last step are dropped and counted in tx_errors. */
 void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors);
-/* This leg requests an emergency stop: latches locally and queues EMERGENCY_STOP_<leg>. */
+/* This leg requests an emergency stop: latches locally and queues EMERGENCY_STOP_<leg>.
+ * A reason outside the DBC's REASON values is sent as node_fault (2). */
 void wn_node_request_estop(wn_node_t *n, uint8_t reason);
 /* Take the oldest queued frame: 1 = written to *f, 0 = queue empty. */
 int wn_node_tx_pop(wn_node_t *n, wn_can_frame_t *f);
