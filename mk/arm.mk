@@ -146,6 +146,7 @@ firmware: $(ARM_RUNNER_ELFS) $(ARM_LIB_ELFS)
 size: $(ARM_RUNNER_ELFS) $(ARM_LIB_ELFS) $(ARM_DIR)/cm3/obj/firmware/port/qemu/sizeof_probe.o
 	$(ARM_SIZE) $(ARM_RUNNER_ELFS) $(ARM_LIB_ELFS)
 	$(PYTHON) tools/bench_firmware.py size --build $(BUILD) --nm $(ARM_NM)
+	$(if $(BOARD_ELF),$(MAKE) --no-print-directory BUILD=$(BUILD) board-size)
 
 # The check must pass on every image holding the agent and must fail on the canary.
 arm-nofloat: $(ARM_RUNNER_ELFS) $(ARM_LIB_ELFS) $(ARM_CANARY_ELFS)

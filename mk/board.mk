@@ -11,14 +11,14 @@
 
 BOARD_SRC_DIR := firmware/port/stm32f103
 BOARD_DIR     := $(BUILD)/stm32f103
-BOARD_PORTABLE_SRC := $(addprefix $(BOARD_SRC_DIR)/,board_config.c calib.c crc32.c debounce.c)
+BOARD_PORTABLE_SRC := $(addprefix $(BOARD_SRC_DIR)/,board_config.c board_diag.c calib.c crc32.c debounce.c)
 
 HOST_EXTRA_SRC += $(BOARD_PORTABLE_SRC)
 TEST_CFLAGS += -I$(BOARD_SRC_DIR)
 $(patsubst %.c,$(BUILD)/host/extra/%.o,$(BOARD_PORTABLE_SRC)): $(wildcard $(BOARD_SRC_DIR)/*.h)
 
 # ---- the board image ----
-BOARD_HW_SRC := $(addprefix $(BOARD_SRC_DIR)/,boot_stub.c startup.c clock.c can_bxcan.c leg_io.c board_diag.c main.c)
+BOARD_HW_SRC := $(addprefix $(BOARD_SRC_DIR)/,boot_stub.c startup.c clock.c can_bxcan.c leg_io.c main.c)
 BOARD_SRC    := $(BOARD_HW_SRC) $(BOARD_PORTABLE_SRC) $(CORE_SRC) $(sort $(wildcard firmware/node/*.c)) $(BUILD)/gen/walknet_dbc.c
 BOARD_OBJ    := $(patsubst %.c,$(BOARD_DIR)/obj/%.o,$(BOARD_SRC))
 BOARD_LDS    := $(BOARD_SRC_DIR)/stm32f103cb.ld
@@ -51,3 +51,38 @@ $(BOARD_DIR)/walknet-leg-app.bin: $(BOARD_ELF)
 
 .PHONY: board
 board: $(BOARD_ELF) $(BOARD_DIR)/walknet-leg.bin $(BOARD_DIR)/walknet-leg.hex $(BOARD_DIR)/walknet-leg-app.bin
+
+# ---- config pages: one per leg, from a calibration file ----
+BOARD_LEGS := L1 L2 L3 R1 R2 R3
+CAL   ?= $(BOARD_SRC_DIR)/calibration.toml
+PROBE ?= interface/stlink.cfg
+OPENOCD ?= openocd
+
+.PHONY: leg-config flash board-nofloat wiring-diagram
+leg-config: $(VENV)/.stamp
+	$(VPY) tools/leg_config.py $(if $(LEG),--leg $(LEG),--all) --cal $(CAL) --out $(BOARD_DIR)
+
+# Image and config page of one leg through OpenOCD: program + verify both, reset, exit.
+# tools/flash_leg.sh turns "no probe answers" into one clear message (and exit 3).
+flash: board
+	@if [ -z "$(LEG)" ]; then echo "make flash: which leg? e.g. make flash LEG=R2 (one of $(BOARD_LEGS))"; exit 2; fi
+	$(MAKE) --no-print-directory BUILD=$(BUILD) leg-config LEG=$(LEG) CAL=$(CAL)
+	OPENOCD=$(OPENOCD) bash tools/flash_leg.sh $(PROBE) $(BOARD_ELF) $(BOARD_DIR)/config-$(LEG).hex
+
+# The board image is held to the core's rule too: no float, no heap in the linked ELF.
+board-nofloat: $(BOARD_ELF)
+	NM=$(BOARD_PREFIX)nm bash tools/check_nofloat.sh $(BOARD_ELF)
+TEST_EXTRA_TARGETS += board-nofloat
+
+wiring-diagram: $(VENV)/.stamp
+	$(VPY) tools/wiring_diagram.py --out docs/img/wiring.png
+
+# Flash = everything loaded (boot stub, application code and constants, .data's initial
+# values); RAM = static .data + .bss (the stack takes the rest of the 20 KB).
+.PHONY: board-size
+board-size: $(BOARD_ELF)
+	@$(BOARD_PREFIX)size -A $(BOARD_ELF) | awk ' \
+	  $$1==".boot"{b=$$2} $$1==".text"{t=$$2} $$1==".ARM.exidx"{x=$$2} $$1==".data"{d=$$2} $$1==".bss"{s=$$2} \
+	  END{printf "board image %s (STM32F103CB): flash %d bytes (boot stub %d, application %d) of 131072; RAM %d bytes static (.data %d, .bss %d) of 20480, %d left for the stack\n", \
+	      "$(BOARD_ELF)", b+t+x+d, b, t+x+d, d+s, d, s, 20480-d-s}'
+firmware: board
