@@ -17,7 +17,6 @@ is written. Exit codes: 0 ok, 2 bad arguments or calibration.
 import argparse
 import math
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -58,12 +57,21 @@ class CalibrationError(ValueError):
     """A calibration file that cannot become a config page; the message names the key."""
 
 
-def cdef_text(cc=None):
-    """board_config.h as the preprocessor sees it with WN_BOARD_CONFIG_CFFI (no stdint.h)."""
+def cdef_text(cc=None, headers=("board_config.h",)):
+    """The board headers as the preprocessor sees them with WN_BOARD_CONFIG_CFFI and empty
+    stand-ins for the C library headers (cffi knows the fixed-width types itself).
+    headers=("board_config.h", "calib.h") adds the calibration functions (host library)."""
     cc = cc or os.environ.get("CC", "cc")
-    out = subprocess.run([cc, "-E", "-P", "-DWN_BOARD_CONFIG_CFFI", str(HEADER)],
-                         check=True, capture_output=True, text=True).stdout
-    return "\n".join(ln for ln in out.splitlines() if ln.strip()) + "\n"
+    with tempfile.TemporaryDirectory() as tmp:
+        fake = Path(tmp)
+        for h in ("stdint.h", "stddef.h"):
+            (fake / h).write_text("")
+        src = fake / "board.c"
+        src.write_text("".join(f'#include "{h}"\n' for h in headers))
+        out = subprocess.run([cc, "-E", "-P", "-nostdinc", "-DWN_BOARD_CONFIG_CFFI", "-I", str(fake),
+                              "-I", str(BOARD_DIR), "-I", str(ROOT / "firmware" / "include"), str(src)],
+                             check=True, capture_output=True, text=True).stdout
+    return "\n".join(ln for ln in out.splitlines() if ln.strip() and not ln.lstrip().startswith("#")) + "\n"
 
 
 _FFI = None
