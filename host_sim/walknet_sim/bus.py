@@ -103,6 +103,13 @@ class NodeBus:
         self.receive_all(now_ms)
         self.out, self.pending = self.node.step_packed(now_ms, q0, q1, q2, gc)
 
+    def reset(self, now_ms: int) -> None:
+        """The board's MCU restarts (faults.py): its CAN controller's receive FIFO and the
+        frames it had not sent are gone, the node starts again as wn_node_init leaves it."""
+        _pending(self.bus)
+        self.pending = []
+        self.node.reset(now_ms)
+
     def send_pending(self, now_ms: int) -> None:
         for can_id, data in self.pending:
             self.bus.send(message(can_id, data, now_ms))
@@ -225,6 +232,9 @@ class LegNetwork:
             else:
                 nb.send_pending(now_ms)
         self.body.maybe_send_command(now_ms, walk, speed)  # heard by the legs next tick
+        end_tick = getattr(self.sniffer.bus, "end_tick", None)
+        if end_tick is not None:  # the lockstep bus's arbitration and bus time (simbus.Arbiter)
+            end_tick(now_ms)
         self.sniffer.poll(now_ms)
 
     def close(self) -> None:

@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, default=Path("out/run"), help="run directory (default out/run)")
     run.add_argument("--no-video", action="store_true", help="skip walk.gif")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--fault", action="append", default=[], metavar="KIND:KEY=V,...",
+                     help="add a [[fault]] (docs/faults.md), e.g. loss:p=0.1 or reset:leg=R2,t_s=5; repeatable")
     run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim)")
 
     sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each")
@@ -83,6 +85,10 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         d[path[-1]] = value
     if args.no_video:
         data.setdefault("output", {})["video"] = False
+    if args.fault:  # after the scenario file's own faults
+        from . import faults
+
+        data["fault"] = list(data.get("fault", [])) + [faults.parse_cli(s) for s in args.fault]
     return scenario_mod.from_dict(data)
 
 

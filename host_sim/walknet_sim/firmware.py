@@ -243,6 +243,11 @@ class LegNode:
     def request_estop(self, reason: int = 2) -> None:
         self.lib.wn_node_request_estop(self.node, reason)
 
+    def reset(self, now_ms: int) -> None:
+        """The board's MCU restarts: wn_node_init on the same struct and config, all state lost
+        (faults.py's reset; a second backend provides the same)."""
+        self.lib.wn_node_init(self.node, self.cfg, now_ms & 0xFFFFFFFF)
+
     # -- what the node knows ------------------------------------------------------------
     def joint_targets(self) -> list[float]:
         return [from_q16(self.node.out.joint_target[i]) for i in range(3)]

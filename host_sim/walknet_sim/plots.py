@@ -140,6 +140,25 @@ def _perturbations(run: RunData) -> dict[str, list[tuple[float, float]]]:
     return out
 
 
+def fault_windows(run: Any, end_s: float) -> dict[str, list[tuple[float, float]]]:
+    """(start, duration) of every [[fault]] of the run (scenario.json, faults.py), by leg: a
+    fault of one leg marks that leg, a bus-wide one (loss to all, burst, babble) or one of
+    the body node marks every leg; a reset (instantaneous) is drawn one tick wide."""
+    run_dir = run.run_dir if isinstance(run, RunData) else Path(run)
+    p = run_dir / "scenario.json" if run_dir is not None else None
+    out: dict[str, list[tuple[float, float]]] = {leg: [] for leg in LEGS}
+    if p is None or not p.exists():
+        return out
+    for f in json.loads(p.read_text()).get("fault", []):
+        t = float(f.get("t_s") or 0.0)
+        d = f.get("duration_s")
+        d = 0.01 if f["kind"] == "reset" else (float(d) if d is not None else max(end_s - t, 0.0))
+        leg = f.get("leg")
+        for name in ([leg] if leg in out else LEGS):
+            out[name].append((t, d))
+    return out
+
+
 def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = None) -> Path:
     """Footfall diagram (Fig 7): a black bar per return stroke, legs L1 L2 L3 R1 R2 R3."""
     run = load_run(run)
@@ -151,8 +170,12 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
     ax = fig.add_subplot(gs[0])
     axc = fig.add_subplot(gs[1], sharex=ax)
     held = _perturbations(run)
+    faulted = fault_windows(run, float(s.t[-1]) + (s.dt if s.n > 1 else 0.0) if s.n else 0.0)
     for row, leg in enumerate(LEGS):
         y = len(LEGS) - 1 - row
+        if faulted.get(leg):  # where a fault of the bus or of this leg's board acted (faults.py)
+            ax.broken_barh(faulted[leg], (y - 0.45, 0.9), facecolors="#cfe0f5", edgecolors="#2c6fbb",
+                           hatch="\\\\", lw=0.6)
         if held.get(leg):  # where the leg's servos were held (Fig 7a's interrupted leg)
             ax.broken_barh(held[leg], (y - 0.45, 0.9), facecolors="#f4c7c3", edgecolors="#c0392b",
                            hatch="///", lw=0.6)
@@ -184,6 +207,9 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
     axc.set_xlim(s.t[0], s.t[-1] + (s.dt if s.n > 1 else 0.0))
     axc.set_xlabel("time (s)")
     handles = [Patch(color=CLASS_COLOURS[n], label=n.replace("_", "-")) for n in GAIT_CLASSES]
+    if any(faulted.values()):
+        handles.append(Patch(facecolor="#cfe0f5", edgecolor="#2c6fbb", hatch="\\\\",
+                             label="fault (docs/faults.md)"))
     if any(held.values()):
         handles.append(Patch(facecolor="#f4c7c3", edgecolor="#c0392b", hatch="///",
                              label="leg held (perturbation)"))

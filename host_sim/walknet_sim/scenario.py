@@ -30,6 +30,10 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     leg = "R2"
     t_s = 6.0
     duration_s = 0.4
+    fault_seed = 1            # seeds every random draw of the faults (faults.py)
+    [[fault]]                 # a fault on the bus or in a board (faults.py, docs/faults.md)
+    kind = "loss"             # loss | burst | delay | reset | silent | deaf | babble | rogue | bus_off
+    p = 0.1
     [output]
     video = true
     frames_window_s = [4.0, 7.0]   # time window of frames.png
@@ -128,6 +132,8 @@ class Scenario:
     bus: Bus = field(default_factory=Bus)
     perturbation: list[Perturbation] = field(default_factory=list)
     output: Output = field(default_factory=Output)
+    fault_seed: int = 1                                  # faults.py: every random draw of the faults
+    fault: list[Any] = field(default_factory=list)       # faults.Fault, from [[fault]] tables
     controller: dict[str, Any] = field(default_factory=dict)  # controller.py: wn_config_t fields
 
     def to_dict(self) -> dict[str, Any]:
@@ -192,6 +198,12 @@ def from_dict(data: dict[str, Any]) -> Scenario:
                 p = Perturbation()
                 _fill(p, item, f"perturbation[{i}].")
                 sc.perturbation.append(p)
+        elif key == "fault":  # [[fault]] tables: faults.py validates them
+            from . import faults
+
+            sc.fault = faults.parse_tables(value)
+        elif key == "fault_seed":
+            sc.fault_seed = _check_type(key, value, int)
         elif key in ("speed_mps", "duration_s"):
             setattr(sc, key, _check_type(key, value, float))
         elif key == "controller":
@@ -247,3 +259,7 @@ def validate(sc: Scenario) -> None:
             raise ScenarioError(f"scenario key 'perturbation[{i}].leg': one of {', '.join(LEGS)}, got {p.leg!r}")
         if p.duration_s <= 0.0 or p.t_s < 0.0:
             raise ScenarioError(f"scenario key 'perturbation[{i}]': t_s >= 0 and duration_s > 0")
+    if sc.fault:
+        from . import faults
+
+        faults.check_run(sc.fault, sc.duration_s, sc.bus.interface)

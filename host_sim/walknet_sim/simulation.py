@@ -120,6 +120,9 @@ class Run:
             self.plant.close()
             raise ScenarioError(f"scenario key 'bus.interface': cannot open python-can interface "
                                 f"{sc.bus.interface!r} on channel {sc.bus.channel!r}: {e}") from e
+        from . import faults  # arbitration, bus time and the scenario's faults (lockstep bus)
+
+        self.faults = faults.install(sc, self.net, self.fw, self.period_ms)
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
         self.ticks_done = 0
         # What the run is, written before it starts, so a crash cannot lose it.
@@ -208,6 +211,8 @@ class Run:
                 self._flush(trace, rows, buffered)
                 blocks.append(rows[:buffered].copy())
                 net.close()
+                if self.faults is not None:
+                    self.faults.close()
                 if bar is not None:
                     bar.close()
         wall = time.perf_counter() - wall0
@@ -278,6 +283,8 @@ class Run:
             "frames_on_bus": sniffer.count,
             "bus_load_500k": sniffer.bits / sim_s / 500_000 if sim_s > 0 else 0.0,
             "node_counters": {leg: n.counters() for leg, n in zip(LEGS, self.nodes)},
+            # faults.py: the faults applied, what each node counted, what the bus carried
+            "faults": self.faults.report() if self.faults is not None else None,
             "error": error,
         }
         recorder.write_summary(self.out / "summary.json", summary)
