@@ -1,0 +1,31 @@
+"""tools/wiring_diagram.py draws from pins.h, the pin map the port's C code uses."""
+import subprocess
+import sys
+
+from walknet_sim import paths
+
+sys.path.insert(0, str(paths.ROOT / "tools"))
+import wiring_diagram  # noqa: E402
+
+
+def test_pin_map_is_read_from_the_code():
+    pins = wiring_diagram.read_pins()
+    got = {name: p for name, (p, _fn, _to) in pins.items()}
+    assert got == {"CAN_RX": "PA11", "CAN_TX": "PA12", "SERVO_ALPHA": "PB6", "SERVO_BETA": "PB7",
+                   "SERVO_GAMMA": "PB8", "POT_ALPHA": "PA0", "POT_BETA": "PA1", "POT_GAMMA": "PA2",
+                   "FOOT_SWITCH": "PB12", "LED": "PC13"}
+    assert pins["SERVO_BETA"][1] == "TIM4_CH2" and pins["POT_GAMMA"][1] == "ADC1_IN2"
+
+
+def test_a_moved_pin_moves_in_the_picture(tmp_path):
+    text = wiring_diagram.PINS_H.read_text().replace("X(FOOT_SWITCH, B, 12,", "X(FOOT_SWITCH, B, 13,")
+    (tmp_path / "pins.h").write_text(text)
+    assert wiring_diagram.read_pins(tmp_path / "pins.h")["FOOT_SWITCH"][0] == "PB13"
+    (tmp_path / "bad.h").write_text(text.replace("X(LED, C, 13,", "X(LAMP, C, 13,"))
+    r = subprocess.run([sys.executable, str(paths.ROOT / "tools" / "wiring_diagram.py"), "--pins",
+                        str(tmp_path / "bad.h"), "--out", str(tmp_path / "w.png")], capture_output=True, text=True)
+    assert r.returncode != 0 and "no pin for LED" in r.stderr
+    r = subprocess.run([sys.executable, str(paths.ROOT / "tools" / "wiring_diagram.py"), "--pins",
+                        str(tmp_path / "pins.h"), "--out", str(tmp_path / "w.png")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "w.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
