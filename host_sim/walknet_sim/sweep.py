@@ -40,7 +40,6 @@ import csv
 import hashlib
 import itertools
 import json
-import math
 import os
 import random
 import tempfile
@@ -381,8 +380,9 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
     mine = [r for r in rows if r["run_id"] in wanted]
     failed = sum(1 for r in mine if r.get("error"))
     sim = sum(r.get("sim_time_s") or 0.0 for r in mine if r["run_id"] in {t[0] for t in todo})
+    rate = (f"{sim / wall:.1f} simulated s per wall s on {workers} worker(s) ({engine})"
+            if todo and wall > 0 else "nothing to run")
     print(f"walknet-sim sweep: {len(todo)} run(s) now, {len(sweep.runs) - len(todo)} already in the table, "
-          f"{failed} failed; {wall:.1f} s wall, {sim / wall if wall > 0 and sim else math.nan:.1f} "
-          f"simulated s per wall s on {workers} worker(s) ({engine})")
+          f"{failed} failed; {wall:.1f} s wall, {rate}")
     print(f"results: {out_dir / RESULTS_PARQUET}, {out_dir / RESULTS_CSV}")
     return rows

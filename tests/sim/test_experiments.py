@@ -1,0 +1,74 @@
+"""The key property of each experiment of docs/experiments.md (2-6), asserted on a small
+sweep through the same sweep engine and the same helpers as the experiment scripts
+(tools/experiments/). Experiment 1 has tests/sim/test_experiment_oscillators.py."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from walknet_sim.sweep import Sweep, run_sweep
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools" / "experiments"))
+import ground  # noqa: E402
+import starts  # noqa: E402
+
+QUIET = {"video": False}
+
+
+def _rows(spec: dict, out: Path) -> list[dict]:
+    rows = run_sweep(Sweep(spec), out, workers=2, progress=False)
+    assert all(r.get("error") is None for r in rows), [r.get("error") for r in rows]
+    return rows
+
+
+def test_gait_against_speed_stance_shortens_swing_stays_tripod_at_speed(tmp_path):
+    rows = {r["speed_mps"]: r for r in _rows({"base": {"duration_s": 14.0, "output": dict(QUIET, settle_s=6.0)},
+                                              "grid": {"speed_mps": [0.08, 0.25]}}, tmp_path)}
+    slow, fast = rows[0.08], rows[0.25]
+    assert fast["mean_stance_duration_s"] < 0.5 * slow["mean_stance_duration_s"]
+    assert fast["mean_swing_duration_s"] == pytest.approx(slow["mean_swing_duration_s"], rel=0.2)
+    assert fast["mean_duty_factor"] < slow["mean_duty_factor"]
+    assert fast["gait_fractions.tripod"] > 0.6 > slow["gait_fractions.tripod"]
+    assert slow["gait_fractions.tetrapod"] + slow["gait_fractions.wave"] > 0.6
+    assert fast["falls"] == slow["falls"] == 0
+
+
+def test_a_held_middle_leg_is_coordinated_again_within_two_steps(tmp_path):
+    """Fig 7a: R2 held in its power stroke, at a slow and a fast speed."""
+    holds = [[{"leg": "R2", "t_s": 8.0, "duration_s": 0.5}]]
+    for v in (0.08, 0.22):
+        (r,) = _rows({"base": {"duration_s": 18.0, "speed_mps": v, "output": QUIET},
+                      "grid": {"perturbation": holds}}, tmp_path / f"v{v}")
+        assert r["falls"] == 0
+        assert r["max_recovery_steps"] is not None and r["max_recovery_steps"] <= 2, v
+
+
+def test_random_starts_become_regular_within_five_steps(tmp_path):
+    """Fig 7b: seeded random starts at a fast speed (the hardest for contralateral pairs)."""
+    rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": QUIET},
+                  "grid": {"start.seed": list(range(101, 111))}}, tmp_path)
+    ok = [r for r in rows if starts.success(r)]
+    assert len(ok) >= 9, [(r["start.seed"], r["steps_to_regular"], r["falls"]) for r in rows]
+
+
+def test_ground_a_low_obstacle_is_crossed_and_one_above_the_hips_is_not(tmp_path):
+    out = {}
+    for h in (0.03, 0.15):
+        terrain = {"kind": "obstacle", "height_m": h}
+        (r,) = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.12, "output": QUIET, "terrain": terrain}},
+                     tmp_path / f"h{h}")
+        out[h] = (r, terrain)
+    assert ground.passed(*out[0.03])
+    assert not ground.passed(*out[0.15])  # higher than the hips: it cannot get past
+    assert (out[0.03][0]["hanging_swing_s"] or 0.0) < 0.5
+
+
+def test_param_map_without_contralateral_rules_2_and_3_the_tripod_weakens(tmp_path):
+    rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": dict(QUIET, settle_s=4.0)},
+                  "grid": {"controller.coordination.r2_contra": [0.0, 0.4],
+                           "controller.coordination.r3_contra": [0.0]}}, tmp_path)
+    off = next(r for r in rows if r["controller.coordination.r2_contra"] == 0.0)
+    on = next(r for r in rows if r["controller.coordination.r2_contra"] == 0.4)
+    assert on["tripod_coordination_strength"] > off["tripod_coordination_strength"] + 0.3

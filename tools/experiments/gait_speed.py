@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Experiment 2: the gait against speed (the classic figure of the literature).
+
+Over the supported speed range, several random starts per speed: step period, swing and
+stance duration, duty factor, the share of time in each gait class, tripod coordination
+strength and the contralateral and ipsilateral phases, each with its spread over starts.
+The paper: "With increasing walking speed the typical change of coordination from the
+tetrapod to the tripod gait (Graham 1972) is found"; stance duration falls with speed while
+swing duration stays about constant (period ~ Tsw + L/v). Writes results.json, table.md and
+gait_speed.png.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "gait_speed"
+CLASSES = ("tripod", "tetrapod", "wave", "all_down", "other")
+MEASURES = ("mean_period_s", "mean_swing_duration_s", "mean_stance_duration_s", "mean_duty_factor",
+            "tripod_coordination_strength", "mean_body_speed_mps")
+PHASES = ("phase_contralateral.R1/L1.phase", "phase_contralateral.R2/L2.phase",
+          "phase_contralateral.R3/L3.phase", "phase_ipsilateral.L1/L2.phase", "phase_ipsilateral.L2/L3.phase")
+
+
+def circ_stats(values) -> dict:
+    a = common.finite(values)
+    if a.size == 0:
+        return {"mean": None, "R": None, "n": 0}
+    z = np.mean(np.exp(2j * np.pi * a))
+    return {"mean": float(np.angle(z) / (2 * np.pi) % 1.0), "R": float(abs(z)), "n": int(a.size)}
+
+
+def main() -> int:
+    args = common.parser(NAME, __doc__).parse_args()
+    t0 = time.perf_counter()
+    rows = common.run(common.sweep_spec(NAME, args.quick), args.out / "runs", args, source=f"{NAME}.toml")
+    speeds = sorted({r["speed_mps"] for r in rows})
+    results: dict = {"speeds": {}}
+    table_rows = []
+    for v in speeds:
+        rs = [r for r in rows if r["speed_mps"] == v and not r.get("error")]
+        d = {m: common.stats(r.get(m) for r in rs) for m in MEASURES}
+        d["gait_fractions"] = {c: common.stats(r.get(f"gait_fractions.{c}") for r in rs) for c in CLASSES}
+        d["phases"] = {p.rsplit(".", 1)[0].split(".", 1)[1]: circ_stats(r.get(p) for r in rs) for p in PHASES}
+        d["falls"] = int(sum(r.get("falls") or 0 for r in rs))
+        d["runs"] = len(rs)
+        results["speeds"][str(v)] = d
+        g = d["gait_fractions"]
+        ph = d["phases"]
+        table_rows.append([
+            f"{v:.2f}", d["runs"], d["falls"],
+            *(f"{common.fmt(d[m]['mean'])} ± {common.fmt(d[m]['sd'])}" for m in
+              ("mean_period_s", "mean_swing_duration_s", "mean_stance_duration_s")),
+            f"{common.fmt(d['mean_duty_factor']['mean'], '{:.2f}')}",
+            *(f"{100 * (g[c]['mean'] or 0):.0f} %" for c in ("wave", "tetrapod", "tripod", "other")),
+            common.fmt(d["tripod_coordination_strength"]["mean"], "{:.2f}"),
+            " ".join(common.fmt(ph[k]["mean"], "{:.2f}") for k in ("R1/L1", "R2/L2", "R3/L3")),
+            " ".join(common.fmt(ph[k]["mean"], "{:.2f}") for k in ("L1/L2", "L2/L3"))])
+    _figure(results, speeds, args.out / "gait_speed.png")
+    table = common.md_table(["v m/s", "runs", "falls", "period s", "swing s", "stance s", "duty",
+                             "wave", "tetrapod", "tripod", "other", "tripod strength",
+                             "contra phase R1/L1 R2/L2 R3/L3", "ipsi phase L1/L2 L2/L3"], table_rows)
+    common.write(args.out, NAME, results, table, t0)
+    return 0
+
+
+def _figure(results: dict, speeds: list[float], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    S = results["speeds"]
+    v = np.array(speeds)
+
+    def series(m, key="mean"):
+        return np.array([np.nan if S[str(s)][m][key] is None else S[str(s)][m][key] for s in speeds])
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    ax = axes[0]
+    for m, label, c in (("mean_period_s", "step period", "#333333"), ("mean_stance_duration_s", "stance", "#2c7fb8"),
+                        ("mean_swing_duration_s", "swing", "#d95f0e")):
+        ax.errorbar(v, series(m), yerr=series(m, "sd"), marker="o", ms=4, capsize=3, label=label, color=c)
+    ax.set_xlabel("speed command v (m/s)")
+    ax.set_ylabel("duration (s)")
+    ax.set_title("Stance shortens with speed, swing stays")
+    ax.legend()
+    ax = axes[1]
+    bottom = np.zeros(len(speeds))
+    colours = {"wave": "#8e6bbf", "tetrapod": "#2c7fb8", "tripod": "#2ca02c", "all_down": "#bbbbbb", "other": "#d62728"}
+    width = 0.8 * (np.min(np.diff(v)) if len(v) > 1 else 0.02)
+    for c in ("wave", "tetrapod", "tripod", "all_down", "other"):
+        frac = np.array([S[str(s)]["gait_fractions"][c]["mean"] or 0.0 for s in speeds])
+        ax.bar(v, frac, width=width, bottom=bottom, color=colours[c], label=c)
+        bottom += frac
+    ax.set_xlabel("speed command v (m/s)")
+    ax.set_ylabel("share of time")
+    ax.set_ylim(0, 1)
+    ax.set_title("Gait class of each tick: wave -> tetrapod -> tripod")
+    ax.legend(fontsize=8, loc="lower left")
+    ax = axes[2]
+    ax.plot(v, series("mean_duty_factor"), marker="o", label="duty factor", color="#333333")
+    ax.plot(v, series("tripod_coordination_strength"), marker="s", label="tripod coordination strength", color="#2ca02c")
+    contra = np.array([S[str(s)]["phases"]["R2/L2"]["mean"] or np.nan for s in speeds])
+    ax.plot(v, contra, marker="^", label="contralateral phase R2/L2", color="#2c7fb8")
+    ax.axhline(0.5, color="#999999", lw=0.8, ls=":")
+    ax.set_ylim(0, 1.05)
+    ax.set_xlabel("speed command v (m/s)")
+    ax.set_title("Duty factor falls, tripod strength rises")
+    ax.legend(fontsize=8)
+    fig.suptitle("The gait against speed (mean ± sd over random starts; gait measures after 6 s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Experiment 5 (paper Fig 8 and "walk ... over irregular surfaces"): the ground it copes with.
+
+Obstacle height (both sides, and under the left legs only), step height and irregular
+amplitude, each swept upward; a run succeeds when the robot does not fall (plant.py's
+definition, docs/simulator.md) and the body gets past the feature (body distance > the
+feature's far end + the body length). Reported: the largest height crossed without a fall
+for every height up to it, as a fraction of the leg length (the three segments) and of the
+stance height; the longest return stroke with ground contact (a leg hanging). Writes
+results.json, table.md and ground.png.
+"""
+from __future__ import annotations
+
+import copy
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "ground"
+KINDS = {  # experiment key -> (terrain table of one run, label)
+    "obstacle_height_m": lambda h: {"kind": "obstacle", "height_m": h, "side": "both"},
+    "side_obstacle_height_m": lambda h: {"kind": "obstacle", "height_m": h, "side": "left"},
+    "step_height_m": lambda h: {"kind": "step", "height_m": h},
+    "irregular_amplitude_m": lambda h: {"kind": "irregular", "amplitude_m": h},
+}
+
+
+def robot_scale() -> dict:
+    from walknet_sim.firmware import Firmware
+
+    cfg = Firmware().config("L1")
+    return {"leg_length_m": float(sum(cfg["geometry"]["seg_len"])),
+            "stance_height_m": float(cfg["movement"]["stance_height"])}
+
+
+def passed(r: dict, terrain: dict) -> bool:
+    """No fall, and the body got past the feature (irregular ground: walked 1 m)."""
+    if r.get("error") or r.get("falls"):
+        return False
+    dist = r.get("body_distance_m") or 0.0
+    if terrain["kind"] == "irregular":
+        return dist >= 1.0
+    far = 0.5 + (0.15 if terrain["kind"] == "obstacle" else 0.0)
+    return dist >= far + 0.40  # body length (geometry.BodyGeometry)
+
+
+def main() -> int:
+    args = common.parser(NAME, __doc__).parse_args()
+    t0 = time.perf_counter()
+    path = common.HERE / (f"{NAME}.quick.toml" if args.quick else f"{NAME}.toml")
+    spec = tomllib.loads(path.read_text())
+    base, ex = spec["base"], spec["experiment"]
+    from walknet_sim.sweep import Sweep
+
+    terrains, label = [], {}
+    for key, make in KINDS.items():
+        for h in ex.get(key, []):
+            for seed in ex["seeds"]:
+                t = dict(make(h), seed=seed)
+                terrains.append(t)
+    sweep = {"base": copy.deepcopy(base), "grid": {"terrain": terrains}}
+    for rid, settings, _ in Sweep(sweep).runs:
+        label[rid] = settings["terrain"]
+    rows = common.run(sweep, args.out / "runs", args, source=path.name)
+    scale = robot_scale()
+    results: dict = {"scale": scale, "kinds": {}}
+    table_rows = []
+    for key, make in KINDS.items():
+        heights = ex.get(key, [])
+        per_h = []
+        for h in heights:
+            rs = [r for r in rows if label[r["run_id"]] == dict(make(h), seed=label[r["run_id"]]["seed"])]
+            ok = [passed(r, label[r["run_id"]]) for r in rs]
+            per_h.append({"height_m": h, "runs": len(rs), "passed": int(sum(ok)),
+                          "falls": int(sum(1 for r in rs if r.get("falls"))),
+                          "hanging_swing_s": max((r.get("hanging_swing_s") or 0.0) for r in rs) if rs else None,
+                          "body_distance_m": common.stats(r.get("body_distance_m") for r in rs)["mean"],
+                          "touchdown_ground_max_m": max((r.get("touchdown_ground_max_m") or 0.0) for r in rs) if rs else None})
+        largest = None
+        for d in per_h:  # the largest height such that it and every lower one always passed
+            if d["runs"] and d["passed"] == d["runs"]:
+                largest = d["height_m"]
+            else:
+                break
+        first_fail = next((d["height_m"] for d in per_h if d["passed"] < d["runs"]), None)
+        results["kinds"][key] = {"heights": per_h, "largest_passed_m": largest, "first_failure_m": first_fail}
+        table_rows.append([key.replace("_m", "").replace("_", " "), common.fmt(largest, "{:.3f}"),
+                           common.fmt(None if largest is None else largest / scale["leg_length_m"], "{:.2f}"),
+                           common.fmt(None if largest is None else largest / scale["stance_height_m"], "{:.2f}"),
+                           common.fmt(first_fail, "{:.3f}"),
+                           common.fmt(max((d["hanging_swing_s"] or 0) for d in per_h) if per_h else None, "{:.2f}")])
+    _figure(results, args.out / "ground.png")
+    table = common.md_table(["feature", "largest passed (m)", "/ leg length", "/ stance height",
+                             "first failure (m)", "longest hanging swing (s)"], table_rows)
+    common.write(args.out, NAME, results, table, t0)
+    return 0
+
+
+def _figure(results: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    for key, d in results["kinds"].items():
+        hs = [x["height_m"] * 1000 for x in d["heights"]]
+        share = [x["passed"] / x["runs"] if x["runs"] else np.nan for x in d["heights"]]
+        ax.plot(hs, share, marker="o", label=key.replace("_m", "").replace("_", " "))
+    ax.axvline(results["scale"]["stance_height_m"] * 1000, color="#999999", ls=":", lw=1)
+    ax.text(results["scale"]["stance_height_m"] * 1000, 0.5, " stance height", color="#777777", fontsize=8)
+    ax.set_xlabel("height / amplitude (mm)")
+    ax.set_ylabel("share of runs passed without a fall")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title("Ground: obstacles, steps, irregular ground at 0.12 m/s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

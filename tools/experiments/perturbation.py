@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""Experiment 3 (paper Fig 7a): how fast does coordination come back after a leg is held?
+
+"When the movement of the right middle leg is interrupted briefly during the power stroke,
+the normal coordination is regained immediately at the end of the perturbation." Every leg
+is held for several durations at several points of its power stroke, at a slow and a fast
+speed; recovery_steps (recovery.py) counts the held leg's steps after the release until its
+contralateral phase is back within 0.1 of its value before the hold and no neighbours swing
+together. Writes results.json, table.md, perturbation.png and the worst case's run directory
+(with gait.png) under worst/.
+"""
+from __future__ import annotations
+
+import copy
+import itertools
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "perturbation"
+GOAL_STEPS = 2  # issue 10: every held leg back within 2 steps
+
+
+def _int(v):
+    return None if v is None else int(v)
+
+
+def stance_phases(run_dir: Path, leg: str, after_s: float) -> tuple[float, float]:
+    """(touchdown, next lift-off) of the leg's first complete power stroke after after_s."""
+    from walknet_sim import analysis
+    from walknet_sim.recorder import LEGS
+
+    s = analysis.as_series(run_dir)
+    ev = analysis.leg_events(s.swing[LEGS.index(leg)])
+    td, lo = analysis.complete_stances(ev)
+    k = np.nonzero(s.t[td] >= after_s)[0]
+    if k.size == 0:
+        raise RuntimeError(f"{leg}: no power stroke after {after_s} s in {run_dir}")
+    return float(s.t[td[k[0]]]), float(s.t[lo[k[0]]])
+
+
+def main() -> int:
+    args = common.parser(NAME, __doc__).parse_args()
+    t0 = time.perf_counter()
+    path = common.HERE / (f"{NAME}.quick.toml" if args.quick else f"{NAME}.toml")
+    spec = tomllib.loads(path.read_text())
+    base, ex = spec["base"], spec["experiment"]
+    from walknet_sim import scenario
+    from walknet_sim.simulation import run_scenario
+
+    grid_perturbations: dict[float, list] = {}
+    placements = {}
+    for v in ex["speeds"]:
+        free_dir = args.out / f"free-{v:.2f}"
+        free = run_scenario(scenario.from_dict(dict(copy.deepcopy(base), speed_mps=v)), free_dir, pictures=False)
+        if free.get("error"):
+            raise RuntimeError(f"free walk at {v} m/s failed: {free['error']}")
+        runs = []
+        for leg, hold, frac in itertools.product(ex["legs"], ex["hold_s"], ex["stance_fraction"]):
+            td, lo = stance_phases(free_dir, leg, ex["hold_after_s"])
+            t_s = round(td + frac * (lo - td), 2)
+            placements[(v, leg, hold, frac)] = t_s
+            runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
+        grid_perturbations[v] = runs
+    from walknet_sim.sweep import Sweep
+
+    rows, label = [], {}
+    for v, runs in grid_perturbations.items():
+        sweep = {"base": dict(copy.deepcopy(base), speed_mps=v), "grid": {"perturbation": runs}}
+        for rid, settings, _ in Sweep(sweep).runs:  # which run is which, by its run_id
+            p = settings["perturbation"][0]
+            label[rid] = next(k for k, t in placements.items() if k[0] == v and k[1] == p["leg"]
+                              and k[2] == p["duration_s"] and t == p["t_s"]) + (p["t_s"],)
+        rows += common.run(sweep, args.out / f"runs-{v:.2f}", args, source=f"{path.name} at {v} m/s")
+    results: dict = {"goal_steps": GOAL_STEPS, "runs": [], "by_speed": {}}
+    for r in rows:
+        key = label[r["run_id"]]
+        results["runs"].append({"speed_mps": key[0], "leg": key[1], "hold_s": key[2], "stance_fraction": key[3],
+                                "t_s": key[4], "recovery_steps": _int(r.get("max_recovery_steps")),
+                                "falls": r.get("falls"), "error": r.get("error"),
+                                "neighbour_overlap_s": r.get("neighbour_overlap_s")})
+    table_rows = []
+    for v in ex["speeds"]:
+        rs = [r for r in results["runs"] if r["speed_mps"] == v]
+        steps = [r["recovery_steps"] for r in rs]
+        back = [s for s in steps if s is not None]
+        worst = max(rs, key=lambda r: (r["recovery_steps"] is None, r["recovery_steps"] or 0))
+        results["by_speed"][str(v)] = {
+            "runs": len(rs), "within_goal": sum(1 for s in back if s <= GOAL_STEPS),
+            "never_back": sum(1 for s in steps if s is None), "falls": sum(1 for r in rs if r["falls"]),
+            "recovery_steps": common.stats(back),
+            "histogram": {str(k): int(sum(1 for s in back if s == k)) for k in sorted(set(back))},
+            "worst": worst}
+        d = results["by_speed"][str(v)]
+        table_rows.append([f"{v:.2f}", d["runs"], f"{d['within_goal']} ({100 * d['within_goal'] / max(d['runs'], 1):.0f} %)",
+                           d["never_back"], d["falls"], common.fmt(d["recovery_steps"]["mean"], "{:.2f}"),
+                           common.fmt(d["recovery_steps"]["max"], "{:.0f}"),
+                           f"{worst['leg']} held {worst['hold_s']} s at {worst['stance_fraction']:.1f} of stance: "
+                           f"{worst['recovery_steps']} steps"])
+    per_leg = []
+    for leg in ex["legs"]:
+        for v in ex["speeds"]:
+            st = [r["recovery_steps"] for r in results["runs"] if r["leg"] == leg and r["speed_mps"] == v]
+            per_leg.append([leg, f"{v:.2f}", " ".join("-" if s is None else str(s) for s in st)])
+    # the worst case, again with its pictures (gait.png marks the hold)
+    worst = max(results["runs"], key=lambda r: (r["recovery_steps"] is None, r["recovery_steps"] or 0))
+    data = dict(copy.deepcopy(base), speed_mps=worst["speed_mps"],
+                perturbation=[{"leg": worst["leg"], "t_s": worst["t_s"], "duration_s": worst["hold_s"]}])
+    run_scenario(scenario.from_dict(data), args.out / "worst", pictures=True)
+    results["worst"] = worst
+    _figure(results, ex, args.out / "perturbation.png")
+    table = common.md_table(["v m/s", "holds", f"back within {GOAL_STEPS} steps", "never back", "falls",
+                             "steps mean", "max", "worst case"], table_rows)
+    table += "\nRecovery steps per leg (holds x points of the power stroke, in the order of the sweep file):\n\n"
+    table += common.md_table(["leg", "v m/s", "recovery steps"], per_leg)
+    common.write(args.out, NAME, results, table, t0)
+    return 0
+
+
+def _figure(results: dict, ex: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    speeds = ex["speeds"]
+    fig, axes = plt.subplots(1, len(speeds), figsize=(5.0 * len(speeds), 3.6), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, v in zip(axes, speeds):
+        rs = [r for r in results["runs"] if r["speed_mps"] == v]
+        for j, hold in enumerate(ex["hold_s"]):
+            xs = [ex["legs"].index(r["leg"]) + (j - 1) * 0.22 for r in rs if r["hold_s"] == hold]
+            ys = [r["recovery_steps"] if r["recovery_steps"] is not None else 13 for r in rs if r["hold_s"] == hold]
+            ax.scatter(xs, ys, s=22, label=f"held {hold} s", alpha=0.85)
+        ax.axhline(GOAL_STEPS + 0.5, color="#c0392b", ls="--", lw=1, label=f"{GOAL_STEPS} steps")
+        ax.set_xticks(range(len(ex["legs"])), ex["legs"])
+        ax.set_title(f"{v:.2f} m/s")
+        ax.set_xlabel("held leg (points of its power stroke spread)")
+    axes[0].set_ylabel("steps until coordinated (13 = never)")
+    axes[-1].legend(fontsize=8, loc="upper right")
+    fig.suptitle("A leg held in its power stroke (Fig 7a): steps until its coordination is back")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
