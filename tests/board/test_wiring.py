@@ -29,3 +29,15 @@ def test_a_moved_pin_moves_in_the_picture(tmp_path):
                         str(tmp_path / "pins.h"), "--out", str(tmp_path / "w.png")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "w.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_docs_pin_table_is_the_code():
+    """docs/boards.md shows the pin map; it must say what pins.h says."""
+    text = (paths.ROOT / "docs" / "boards.md").read_text()
+    section = text[text.index("## Pin map"):text.index("## Wiring")]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0].isupper() and cells[1].startswith("P"):
+            rows[cells[0]] = tuple(cells[1:])
+    assert rows == wiring_diagram.read_pins()

@@ -114,8 +114,8 @@ static wn_led_mode_t led_mode(const wn_board_t *b)
     if (b->cfg_status != WN_BOARD_CONFIG_OK) {
         return WN_LED_NO_CONFIG;
     }
-    if (b->sensor_fault || (b->node_started && b->node.estop)) {
-        return b->servos_on ? WN_LED_HOLD : WN_LED_WAITING;
+    if (!b->can_ok || b->sensor_fault || (b->node_started && b->node.estop)) {
+        return (b->servos_on || !b->can_ok) ? WN_LED_HOLD : WN_LED_WAITING;
     }
     return b->servos_on ? WN_LED_RUNNING : WN_LED_WAITING;
 }
