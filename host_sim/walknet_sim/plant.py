@@ -1,6 +1,6 @@
 """The plant: a Box2D body with six planar three-segment servo legs on six tracks.
 
-Model (docs/parts/plant.md has every number and why):
+Model (docs/simulator.md has every number and why):
 - one rigid box body; per leg three capsule segments (coxa, femur, tibia) joined by
   revolute joints about the lateral axis, the foot a high-friction circle centred on
   the tibia tip (the firmware's foot point);
@@ -12,7 +12,9 @@ Model (docs/parts/plant.md has every number and why):
   one control tick, so the control loop drives it in lockstep;
 - sensors: joint angles in the firmware convention, ground contact per foot (Box2D
   touch events, i.e. within its 2 mm contact margin, or a short downward ray finding
-  ground within contact_threshold of the foot's surface), body pose and velocities.
+  ground within contact_threshold of the foot's surface), body pose and velocities;
+- a fall (judge_fall) is what touches the ground: the body's box, or a hip folded down
+  to less than hip_clearance above its own ground.
 One thread, and the only randomness (the joint sensors' noise) from a seeded generator:
 identical inputs and seed give bit-identical outputs.
 """
@@ -53,8 +55,60 @@ class PhysicsParams:
     contact_threshold: float = 0.002   # m: ray clearance below which a foot is in contact
     # Which segments (coxa, femur, tibia + foot) collide with their own track.
     segment_collides: tuple = (True, True, True)
-    fall_height: float = 0.05          # m: hip line below this above the highest ground
-                                       #    under the body counts as a fall
+    # A fall is what touches the ground (judge_fall): the body's box within body_margin of
+    # the ground beneath it, or a hip less than hip_clearance above its own leg's ground.
+    body_margin: float = 0.002         # m: Box2D's contact margin (b2d.py), as for the feet
+    hip_clearance: float = 0.040       # m: one coxa length; lower, a vertical coxa's knee
+                                       #    joint would be at the ground (the robot kneels)
+
+
+def body_lower_edge(geometry: RobotGeometry, pose) -> tuple[list, list]:
+    """The underside of the body's box at pose (x, z, pitch): its lower hull, from the
+    rearmost to the foremost corner, as (xs ascending, zs) in world m."""
+    x, z, pitch = pose
+    c, s = math.cos(pitch), math.sin(pitch)
+    hl, hh = geometry.body.length / 2, geometry.body.height / 2
+    pts = sorted((x + c * px - s * pz, z + s * px + c * pz)
+                 for px, pz in ((-hl, -hh), (hl, -hh), (hl, hh), (-hl, hh)))
+    hull: list = []
+    for p in pts:   # monotone chain, lower half: keep only left turns
+        while len(hull) >= 2 and ((hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1])
+                                  - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0])) <= 0:
+            hull.pop()
+        hull.append(p)
+    return [p[0] for p in hull], [p[1] for p in hull]
+
+
+def judge_fall(geometry: RobotGeometry, terrain: Terrain, pose, physics: PhysicsParams,
+               body_touch: bool = False) -> Optional[str]:
+    """Why the robot at pose (x, z, pitch) counts as fallen, or None if it stands.
+
+    - "body": Box2D reports the body's box touching a ground (body_touch), or the box's
+      underside is within physics.body_margin of the ground beneath it on any track (the
+      body collides with every track, so the highest of a side's grounds counts where it
+      is, not elsewhere under the body);
+    - "hip <leg>": that leg's hip less than physics.hip_clearance above its own track at
+      the hip's x (the legs have folded under the body, even where the body is clear).
+    A body that stands on its legs over a block it clears is not fallen."""
+    if body_touch:
+        return "body"
+    xs, zs = body_lower_edge(geometry, pose)
+    low, margin = min(zs), physics.body_margin
+    tracks = []
+    for t in terrain.tracks:
+        if all(t is not u for u in tracks):
+            tracks.append(t)
+    for t in tracks:
+        # cheap bound first: the lowest corner over the highest ground under the box
+        if low - t.max_height(xs[0], xs[-1]) < margin and t.clearance(xs, zs) < margin:
+            return "body"
+    x, z, pitch = pose
+    c, s = math.cos(pitch), math.sin(pitch)
+    for name, leg, track in zip(LEG_NAMES, geometry.legs, terrain.tracks):
+        hx, hz = x + c * leg.hip_x - s * leg.hip_z, z + s * leg.hip_x + c * leg.hip_z
+        if hz - track.height_at(hx) < physics.hip_clearance:
+            return f"hip {name}"
+    return None
 
 
 class Plant:
@@ -152,7 +206,13 @@ class Plant:
         self._body_touch = 0
         self.falls = 0
         self.first_fall_time: Optional[float] = None
+        self.first_fall_cause: Optional[str] = None
         self.fallen = False
+        # What the feet met: the highest ground under a foot centre at a touchdown (contact
+        # after a lift-off: every foot counts as standing at the start, where placement put
+        # it on its ground), m; None before the first touchdown.
+        self.touchdown_ground_max: Optional[float] = None
+        self._contact_prev = np.ones(N_LEGS, dtype=bool)
         self.max_joint_separation = 0.0
         self._contact = np.zeros(N_LEGS, dtype=bool)
         # The joint sensors that the controller reads (not the servos' own loop) carry
@@ -249,15 +309,19 @@ class Plant:
         sep = float(np.max(np.hypot(*(wa - pos[1:]).T)))
         self.max_joint_separation = max(self.max_joint_separation, sep)
         self._last_separation = sep
-        # Fall: body touching the ground, or the hip line too low above the ground.
-        x, z, _ = self._pose
-        half = self.geometry.body.length / 2
-        ground = max(t.max_height(x - half, x + half) for t in self._unique_tracks)
-        down = self._body_touch > 0 or (z - ground) < self.physics.fall_height
+        for i in np.nonzero(self._contact & ~self._contact_prev)[0]:
+            h = self.terrain.tracks[i].height_at(float(tips[i, 0]))
+            if self.touchdown_ground_max is None or h > self.touchdown_ground_max:
+                self.touchdown_ground_max = h
+        self._contact_prev = self._contact
+        cause = judge_fall(self.geometry, self.terrain, self._pose, self.physics,
+                           self._body_touch > 0)
+        down = cause is not None
         if down and not self.fallen:
             self.falls += 1
             if self.first_fall_time is None:
                 self.first_fall_time = self.time
+                self.first_fall_cause = cause
         self.fallen = down
 
     def joint_angles(self) -> np.ndarray:
@@ -307,7 +371,9 @@ class Plant:
             "sim_time_s": self.time,
             "falls": self.falls,
             "first_fall_time_s": self.first_fall_time,
+            "first_fall_cause": self.first_fall_cause,
             "fallen": self.fallen,
+            "touchdown_ground_max_m": self.touchdown_ground_max,
             "max_joint_separation_m": self.max_joint_separation,
         }
 

@@ -9,7 +9,8 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [terrain]
     kind = "flat"             # flat | irregular | obstacle | step
     seed = 1                  # irregular: bump placement
-    amplitude_m = 0.01        # irregular: largest bump height, m
+    amplitude_m = 0.01        # irregular: highest point of the whole 32 m track, m (what
+                              #   the feet met: summary.json touchdown_ground_max_m)
     height_m = 0.03           # obstacle / step height, m
     x_m = 0.5                 # obstacle / step start, world x, m
     length_m = 0.15           # obstacle length along x, m

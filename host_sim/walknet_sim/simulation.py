@@ -260,6 +260,9 @@ class Run:
             "mean_body_speed_mps": m.get("mean_body_speed_mps"),
             "falls": rep["falls"],
             "first_fall_time_s": rep["first_fall_time_s"],
+            "first_fall_cause": rep["first_fall_cause"],   # "body" or "hip <leg>" (plant.py)
+            # what the feet met: highest ground under a foot at a touchdown (plant.py)
+            "touchdown_ground_max_m": rep["touchdown_ground_max_m"],
             "steps_per_leg": m.get("steps_per_leg"),
             "swing_duration_s": m.get("swing_duration_s"),
             "stance_duration_s": m.get("stance_duration_s"),

@@ -7,7 +7,9 @@ plotting and for placing the robot, so the two can never disagree.
 
 Kinds (all heights and lengths in metres, x in the world frame, ground z = 0):
 - flat:      h = 0;
-- irregular: seeded raised-cosine bumps from `start` on, max height `amplitude`;
+- irregular: seeded raised-cosine bumps from `start` on, scaled so that the highest
+             point of the whole track is `amplitude` (overlaps add up; a run's feet meet
+             less, which the plant reports as touchdown_ground_max, docs/simulator.md);
 - obstacle:  a block of `height` and `length` whose rear face is at `x`;
 - step:      a plateau of `height` from `x` on.
 Legs of one side walk on the same ground, so the usual way to build a terrain is
@@ -35,7 +37,7 @@ class Flat:
 
 @dataclass(frozen=True)
 class Irregular:
-    amplitude: float = 0.01     # m, highest point of the profile
+    amplitude: float = 0.01     # m, highest point of the whole profile (x_min..x_max)
     seed: int = 0
     start: float = 0.35         # m, flat before this x (where the robot stands at first)
     bumps_per_m: float = 8.0
@@ -127,6 +129,19 @@ class Track:
             return zs[i + 1] if x >= x1 else zs[i]
         t = min(max((x - x0) / (x1 - x0), 0.0), 1.0)
         return zs[i] + t * (zs[i + 1] - zs[i])
+
+    def clearance(self, xs: Sequence[float], zs: Sequence[float]) -> float:
+        """Smallest height of the polyline (xs ascending, zs) over this ground, m (negative:
+        inside it). Exact for the two piecewise linear profiles: the difference is smallest
+        at a vertex of one of them; at a wall both its ends count (the top is the tighter)."""
+        xs_l, zs_l = list(xs), list(zs)
+        best = min(z - self.height_at(x) for x, z in zip(xs_l, zs_l))
+        i0 = bisect.bisect_left(self._xl, xs_l[0])
+        i1 = bisect.bisect_right(self._xl, xs_l[-1])
+        if i1 > i0:
+            vx = self._x[i0:i1]
+            best = min(best, float(np.min(np.interp(vx, xs_l, zs_l) - self._z[i0:i1])))
+        return best
 
     def max_height(self, x_lo: float, x_hi: float) -> float:
         """Highest ground between x_lo and x_hi (the vertices inside and both ends)."""

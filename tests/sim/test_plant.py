@@ -141,3 +141,82 @@ def test_step_rejects_a_period_that_is_not_whole_physics_steps():
         with pytest.raises(ValueError):
             p.step(0.0033)
         assert math.isclose(p.time, 0.0)
+
+
+# ---- what counts as a fall (plant.judge_fall, docs/simulator.md "Falls") ----------------------
+
+from walknet_sim.plant import PhysicsParams, body_lower_edge, judge_fall   # noqa: E402
+from walknet_sim.terrain import Flat, Obstacle, Terrain   # noqa: E402
+
+PH = PhysicsParams()
+HALF_H = G.body.height / 2
+
+
+def block_under_body(height):
+    """A block under the body between the rear and the middle legs (x -0.06..-0.015), clear
+    of every leg segment in the rest posture, on both sides."""
+    ob = Obstacle(x=-0.06, height=height, length=0.045)
+    return Terrain.sides(ob, ob)
+
+
+def test_a_body_that_clears_a_high_block_is_not_fallen_and_one_resting_on_it_is():
+    # Standing in the rest posture the underside is at about 0.090 m. Over a 0.080 m block it
+    # clears by 1 cm: standing, not fallen (the old rule, hip line within 0.05 m of the
+    # highest ground under the body, called it a fall). A 0.095 m block lifts the body onto it.
+    for height, fallen in ((0.080, False), (0.095, True)):
+        with Plant(terrain=block_under_body(height)) as p:
+            for _ in range(100):
+                p.set_targets(REST)
+                p.step(DT)
+            x, z, pitch = p.body_pose()
+            under = z - HALF_H - height
+            assert p.fallen is fallen, (height, under, p.first_fall_cause)
+            if fallen:
+                assert p.first_fall_cause == "body" and under < PH.body_margin
+            else:
+                assert p.falls == 0 and under > 0.005
+                assert z - height < 0.05   # what the old rule would have called a fall
+
+
+def test_body_judged_by_its_underside_over_the_ground_beneath_it():
+    t = block_under_body(0.080)   # top at 0.080 m over x -0.06..-0.015, flat elsewhere
+    above = 0.080 + HALF_H        # body centre height at which the underside meets the top
+    # level body: 1 mm over the margin stands, 1 mm inside it or into the block is down
+    assert judge_fall(G, t, (0.0, above + PH.body_margin + 0.001, 0.0), PH) is None
+    assert judge_fall(G, t, (0.0, above + PH.body_margin - 0.001, 0.0), PH) == "body"
+    assert judge_fall(G, t, (0.0, above - 0.005, 0.0), PH) == "body"
+    # the same height with the block no longer under the body (body 0.4 m on): standing
+    assert judge_fall(G, t, (0.4, above - 0.005, 0.0), PH) is None
+    # a corner: nose down by 0.4 rad, the front lower corner is the lowest point, 0.10 m
+    # below the centre; the front hip then is still 0.043 m up, so only the body decides
+    pitch = -0.4
+    xs, zs = body_lower_edge(G, (0.0, 0.1, pitch))
+    assert xs == sorted(xs) and min(zs) == pytest.approx(
+        0.1 - HALF_H * math.cos(pitch) + G.body.length / 2 * math.sin(pitch))
+    flat = Terrain.flat()
+    z_touch = 0.1 - min(zs)       # centre height at which that corner is at the ground
+    assert judge_fall(G, flat, (0.0, z_touch + 0.003, pitch), PH) is None
+    assert judge_fall(G, flat, (0.0, z_touch + 0.001, pitch), PH) == "body"
+    # Box2D's own touch report counts whatever the geometry says
+    assert judge_fall(G, flat, (0.0, 0.2, 0.0), PH, body_touch=True) == "body"
+
+
+def test_a_hip_below_its_clearance_over_its_own_ground_is_a_fall():
+    # Flat ground, body level: hips at the centre height. The underside (0.025 m lower) is
+    # still clear at these heights, so the hip rule alone decides.
+    c = PH.hip_clearance
+    assert c - HALF_H > PH.body_margin
+    flat = Terrain.flat()
+    assert judge_fall(G, flat, (0.0, c + 0.001, 0.0), PH) is None
+    assert judge_fall(G, flat, (0.0, c - 0.001, 0.0), PH) == "hip L1"
+    # per hip, over that leg's own track: a 0.03 m step under the right side only, from
+    # x = 0.1 on: the right front hip (x = +0.15) is the first below its clearance
+    t = Terrain.sides(Flat(), Obstacle(x=0.1, height=0.03, length=0.1))
+    z = 0.03 + c - 0.001
+    assert judge_fall(G, t, (0.0, z, 0.0), PH) == "hip R1"
+    assert judge_fall(G, t, (0.0, z + 0.002, 0.0), PH) is None
+    # nose up: the rear hips come down first
+    pitch = 0.05
+    z_rear = c + 0.15 * math.sin(pitch)   # centre height with the rear hips at the clearance
+    assert judge_fall(G, flat, (0.0, z_rear + 0.001, pitch), PH) is None
+    assert judge_fall(G, flat, (0.0, z_rear - 0.001, pitch), PH) == "hip L3"

@@ -112,3 +112,60 @@ def test_the_simulator_gives_each_side_its_own_bumps():
     assert np.array_equal(again.height(3, xs), right)
     one = build_terrain(scenario.from_dict({"terrain": {"kind": "obstacle", "side": "left"}}))
     assert one.height(0, np.array([0.55]))[0] > 0.02 and one.height(3, np.array([0.55]))[0] == 0.0
+
+
+def test_touchdown_ground_is_what_the_feet_met():
+    """Plant.touchdown_ground_max (summary.json touchdown_ground_max_m): the highest ground
+    under a foot at a touchdown. The start stand is no touchdown; a foot set down on a block
+    counts the block; a later touchdown on lower ground does not lower it."""
+    g = RobotGeometry()
+    h_obs = 0.03
+    specs = [Obstacle(x=0.10, height=h_obs, length=0.10)] + [Flat()] * 5
+    q = [leg.q_rest for leg in g.legs]
+    q[0] = leg_ik(g.legs[0], 0.0, -0.110 + h_obs)   # every foot on its ground at the start
+    with Plant(terrain=Terrain(specs), q_init=q) as p:
+        def hold(targets, ticks):
+            for _ in range(ticks):
+                p.set_targets(targets)
+                p.step(0.01)
+        hold(q, 30)
+        assert p.touchdown_ground_max is None          # standing from the start: no touchdown
+        up = list(q)
+        up[0] = leg_ik(g.legs[0], 0.0, -0.110 + h_obs + 0.03)   # L1 lifted over the block
+        hold(up, 40)
+        assert not p.ground_contact()[0] and p.touchdown_ground_max is None
+        on = list(q)
+        on[0] = leg_ik(g.legs[0], 0.0, -0.110 + h_obs)          # L1 set down on the block
+        hold(on, 60)
+        assert p.ground_contact()[0]
+        assert p.touchdown_ground_max == pytest.approx(h_obs, abs=1e-9)
+        up2 = list(on)
+        up2[1] = leg_ik(g.legs[1], 0.0, -0.110 + 0.03)          # L2 up and down on flat ground
+        hold(up2, 40)
+        hold(on, 60)
+        assert p.ground_contact()[1]
+        assert p.touchdown_ground_max == pytest.approx(h_obs, abs=1e-9)
+        assert p.report()["touchdown_ground_max_m"] == p.touchdown_ground_max
+
+
+def test_irregular_amplitude_is_the_tracks_top_and_the_feet_meet_less():
+    """amplitude_m is the highest point of the whole 32 m profile (scenario.py, docs); a run
+    reports what its feet met, which over a few metres is lower: 8 s at 0.2 m/s."""
+    from walknet_sim import scenario
+    from walknet_sim.simulation import build_terrain, run_scenario
+
+    sc = scenario.from_dict({"speed_mps": 0.2, "duration_s": 8.0,
+                             "terrain": {"kind": "irregular", "seed": 2, "amplitude_m": 0.02},
+                             "output": {"video": False}})
+    t = build_terrain(sc)
+    assert max(float(tr.vertices[:, 1].max()) for tr in t.tracks) == pytest.approx(0.02)
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        s = run_scenario(sc, d, pictures=False)
+    met = s["touchdown_ground_max_m"]
+    assert s["falls"] == 0 and s["body_distance_m"] > 1.0
+    assert met is not None and 0.002 < met <= 0.02 + 1e-9
+    # the highest ground within the stretch walked over bounds what the feet met
+    x_end = s["body_distance_m"] + 0.4
+    walked = max(tr.max_height(0.0, x_end) for tr in t.tracks)
+    assert met <= walked + 1e-9
