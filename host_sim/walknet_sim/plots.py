@@ -5,11 +5,13 @@
   frame-wise gait class; the title gives the speed and the gait fractions.
 - positions.png: foot x (relative to the hip, body frame) of every leg over time with the PEP
   and AEP the leg used, swing shaded.
-- frames.png: superimposed side-view frames as in Fig 8: legs every 5th control tick, the body
-  every 15th, the terrain profile under them, over a chosen time window; left legs blue, right
-  legs orange.
-- walk.gif: side-view animation, real-time playback, camera following the body (mp4 through
-  ffmpeg when asked for and available).
+- frames.png: superimposed side-view frames as in Fig 8, one panel per side (left legs above,
+  right legs below): the body and that side's legs as stick figures every 0.1 s or more (the body
+  every third of those), swing legs red and dashed, stance legs blue and solid, that side's ground
+  profile beneath, over a chosen time window (default about two step cycles mid-run).
+- walk.gif: side-view animation, 800 x 400 px, real-time playback, camera following the body, legs
+  coloured by state (red swing, blue stance), a footfall strip of the last 3 s with a state box
+  per leg, the time (mp4 through ffmpeg when asked for and available).
 Every function takes a run directory (trace.csv, robot.json, terrain.json, summary.json if
 there) or an already loaded RunData. Only the Agg canvas is used (no pyplot state), and PNGs are
 written without a software tag, so the same data give the same bytes. Units: s, m (mm on axes).
@@ -27,7 +29,10 @@ from typing import Any, Sequence
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.collections import PolyCollection
 from matplotlib.patches import Patch, Polygon
+from matplotlib.transforms import Affine2D
 
 from . import analysis
 from .analysis import GAIT_CLASSES, GaitSeries
@@ -356,11 +361,17 @@ def _draw_terrain(ax, terrain, x_lo: float, x_hi: float) -> None:
 # frames.png
 # ---------------------------------------------------------------------------------------------
 
+STANCE_COLOUR = "#1f3f8f"   # power stroke: dark blue, solid
+SWING_COLOUR = "#d62728"    # return stroke: red, dashed
+BODY_COLOUR = "0.25"
+SIDES = (("left", ("L1", "L2", "L3")), ("right", ("R1", "R2", "R3")))
+
+
 def default_window(s: GaitSeries, length_s: float | None = None) -> tuple[float, float]:
-    """About one step cycle (0.5..2 s) in the middle of the run (past the start-up transient)."""
+    """About two step cycles (1..3 s) in the middle of the run (past the start-up transient)."""
     if length_s is None:
         per = analysis.metrics_from_series(s).get("mean_period_s")
-        length_s = min(2.0, max(0.5, per)) if per else 1.0
+        length_s = min(3.0, max(1.0, 2.0 * per)) if per else 1.5
     t_a, t_b = float(s.t[0]), float(s.t[-1])
     if t_b - t_a <= length_s:
         return t_a, t_b
@@ -368,9 +379,44 @@ def default_window(s: GaitSeries, length_s: float | None = None) -> tuple[float,
     return mid - length_s / 2, mid + length_s / 2
 
 
-def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None = None,
-                leg_every: int = 5, body_every: int = 15) -> Path:
-    """Superimposed side-view frames (Fig 8): legs every 5th tick, body every 15th."""
+def frame_stride(s: GaitSeries, min_interval_s: float = 0.1, min_advance_m: float = 0.025,
+                 max_frames: int = 16) -> int:
+    """Ticks between two drawn frames, so that successive stick figures stand apart: at
+    least min_interval_s, the body at least min_advance_m further on average, at most
+    max_frames in the window (Fig 8 draws the legs every 5th video frame, the body every
+    15th)."""
+    dt = s.dt if s.n > 1 else 0.01
+    stride = max(1, int(round(min_interval_s / dt)), int(math.ceil(s.n / max_frames)))
+    if s.body_x is not None and s.n > 1:
+        speed = abs(float(s.body_x[-1] - s.body_x[0])) / (s.n * dt)
+        if speed > 0:
+            stride = max(stride, min(int(math.ceil(min_advance_m / speed / dt)),
+                                     max(1, s.n // 4)))
+    return stride
+
+
+def _side_tracks(terrain: dict | None, legs: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The distinct ground profiles (x, z) under the given legs (terrain.json)."""
+    out, seen = [], set()
+    for leg in legs:
+        tr = (terrain or {}).get("tracks", {}).get(leg)
+        if tr is None:
+            continue
+        key = (tuple(np.round(tr["x"], 6)), tuple(np.round(tr["z"], 6)))
+        if key not in seen:
+            seen.add(key)
+            out.append((np.asarray(tr["x"], float), np.asarray(tr["z"], float)))
+    return out
+
+
+def frames_figure(run: Any, t0: float | None = None, t1: float | None = None,
+                  min_interval_s: float = 0.1, body_every: int = 3) -> Figure:
+    """The figure of frames.png (Fig 8's side view), one panel per side of the robot: the
+    body outline and that side's three legs as stick figures every `frame_stride` ticks
+    (at least min_interval_s apart), the body every body_every-th of those; a leg in its
+    return stroke (swing flag 1) red and dashed, in its power stroke dark blue and solid,
+    its foot a dot when on the ground; the ground profile of that side's tracks beneath.
+    Later frames are drawn darker (the direction of time)."""
     run = load_run(run)
     if run.series.body_x is None:
         raise ValueError("trace has no body pose")
@@ -379,39 +425,70 @@ def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None =
     s = run.series.window(t0, t1)
     if s.n == 0:
         raise ValueError(f"no ticks in the window {t0}..{t1}")
-    L = run.robot.get("body", {}).get("length", 0.4)
+    stride = frame_stride(s, min_interval_s)
+    ticks = list(range(0, s.n, stride))
+    body = run.robot.get("body", {})
+    L, H = body.get("length", 0.4), body.get("height", 0.05)
     x_lo = float(np.nanmin(s.body_x)) - 0.6 * L
     x_hi = float(np.nanmax(s.body_x)) + 0.6 * L
-    fig = Figure(figsize=(min(16.0, max(7.0, 14.0 * (x_hi - x_lo))), 3.6))
-    ax = fig.add_subplot(1, 1, 1)
-    _draw_terrain(ax, run.terrain, x_lo, x_hi)
-    n_leg = len(range(0, s.n, leg_every))
-    for j, k in enumerate(range(0, s.n, leg_every)):
-        fade = 0.25 + 0.6 * j / max(n_leg - 1, 1)   # later frames darker: direction of time
-        for leg, pts in _legs_at(run, s, k):
-            colour = LEFT_COLOUR if leg[0] == "L" else RIGHT_COLOUR
-            ax.plot(pts[:, 0], pts[:, 1], color=colour, lw=0.8, alpha=fade, zorder=3,
-                    solid_capstyle="round")
-    for k in range(0, s.n, body_every):
-        poly = body_outline(run.robot, float(s.body_x[k]), float(s.body_z[k]),
-                            float(s.pitch[k]) if s.pitch is not None else 0.0)
-        ax.add_patch(Polygon(poly, closed=True, fill=False, ec="black", lw=0.7, alpha=0.5,
-                             zorder=4))
-    ax.plot([], [], color=LEFT_COLOUR, label="left legs")
-    ax.plot([], [], color=RIGHT_COLOUR, label="right legs")
-    ax.plot([], [], color="black", lw=0.7, label="body")
-    ax.set_aspect("equal")
-    ax.set_xlim(x_lo, x_hi)
-    zs = np.concatenate([p[:, 1] for _, p in _legs_at(run, s, 0)])
-    z_top = float(np.nanmax(s.body_z)) + run.robot.get("body", {}).get("height", 0.05)
-    z_bot = min(float(np.nanmin(zs)), 0.0) - 0.02
-    ax.set_ylim(z_bot, z_top + 0.03)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z (m)")
-    ax.set_title(f"Side view, t = {s.t[0]:.2f} to {s.t[-1]:.2f} s: legs every {leg_every}th "
-                 f"tick, body every {body_every}th (later = darker)", fontsize=10)
-    ax.legend(loc="upper right", fontsize=8, ncol=4, framealpha=0.9)
-    fig.subplots_adjust(left=0.07, right=0.99, top=0.88, bottom=0.16)
+    poses = {k: _legs_at(run, s, k) for k in ticks}
+    z_feet = [float(np.nanmin(p[:, 1])) for k in ticks for _, p in poses[k]]
+    z_bot = min(min(z_feet), 0.0) - 0.02
+    z_top = float(np.nanmax(s.body_z)) + H + 0.02
+    width = min(18.0, max(9.0, 15.0 * (x_hi - x_lo)))
+    panel_h = width * 0.86 * (z_top - z_bot) / (x_hi - x_lo)
+    fig = Figure(figsize=(width, 2 * panel_h + 1.6))
+    axes = fig.subplots(2, 1, sharex=True)
+    n = len(ticks)
+    for ax, (side, legs) in zip(axes, SIDES):
+        for x, z in _side_tracks(run.terrain, legs):
+            xs, zs = clip_polyline(x, z, x_lo, x_hi)
+            ax.fill_between(xs, zs, z_bot - 1.0, color="0.88", lw=0, zorder=0)
+            ax.plot(xs, zs, color="0.2", lw=1.5, zorder=1)
+        for j, k in enumerate(ticks):
+            fade = 0.35 + 0.65 * j / max(n - 1, 1)
+            if j % body_every == 0:
+                poly = body_outline(run.robot, float(s.body_x[k]), float(s.body_z[k]),
+                                    float(s.pitch[k]) if s.pitch is not None else 0.0)
+                ax.add_patch(Polygon(poly, closed=True, fill=False, ec=BODY_COLOUR, lw=1.0,
+                                     alpha=fade, zorder=2))
+            for leg, pts in poses[k]:
+                if leg not in legs:
+                    continue
+                swing = bool(s.swing[LEGS.index(leg), k])
+                ax.plot(pts[:, 0], pts[:, 1], color=SWING_COLOUR if swing else STANCE_COLOUR,
+                        ls="--" if swing else "-", lw=1.3 if swing else 1.5, alpha=fade,
+                        zorder=4 if swing else 3, solid_capstyle="round")
+                if not swing:
+                    ax.plot(pts[-1, 0], pts[-1, 1], "o", color=STANCE_COLOUR, ms=3, alpha=fade,
+                            zorder=3)
+        ax.set_aspect("equal")
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(z_bot, z_top)
+        ax.set_ylabel("z (m)")
+        ax.set_title(f"{side} legs {' '.join(legs)}", fontsize=10, loc="right")
+    axes[-1].set_xlabel("x (m)")
+    handles = [Line2D([], [], color=STANCE_COLOUR, lw=1.5, marker="o", ms=3,
+                      label="stance (power stroke, foot down)"),
+               Line2D([], [], color=SWING_COLOUR, lw=1.3, ls="--", label="swing (return stroke)"),
+               Patch(fill=False, ec=BODY_COLOUR, label="body"),
+               Patch(color="0.88", label="ground (that side's track)")]
+    axes[0].legend(handles=handles, loc="lower left", ncol=4, fontsize=8, frameon=False,
+                   bbox_to_anchor=(0.0, 1.08), borderaxespad=0.0)
+    dt = s.dt if s.n > 1 else 0.01
+    fig.suptitle(f"Side view (Fig 8), t = {s.t[0]:.2f} to {s.t[-1]:.2f} s: legs every "
+                 f"{stride * dt:.2f} s, body every {body_every * stride * dt:.2f} s, "
+                 "later = darker", fontsize=10, x=0.01, ha="left", y=0.995)
+    fig.subplots_adjust(left=0.06, right=0.99, top=1 - 0.75 / fig.get_figheight(),
+                        bottom=0.5 / fig.get_figheight(), hspace=0.3)
+    return fig
+
+
+def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None = None,
+                min_interval_s: float = 0.1, body_every: int = 3) -> Path:
+    """frames.png: superimposed side views of each side (Fig 8), see frames_figure."""
+    run = load_run(run)
+    fig = frames_figure(run, t0, t1, min_interval_s, body_every)
     return _save(fig, _out(run, path, "frames.png"))
 
 
@@ -427,10 +504,41 @@ def _frame_ticks(s: GaitSeries, fps: float, max_frames: int) -> tuple[np.ndarray
     return np.arange(0, s.n, stride), stride * dt
 
 
-def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400,
-                   fmt: str = "gif", size=(5.0, 2.4), dpi: int = 80) -> Path:
-    """Side-view animation following the body; fmt 'gif' (pillow), 'mp4' (ffmpeg), or 'auto'."""
+ANIM_HISTORY_S = 3.0   # the footfall strip under the animation shows this much of the past
+FAR_SWING_COLOUR = "#f19a9b"    # the far (right) side's legs: the same hues, lighter
+FAR_STANCE_COLOUR = "#8fa3d6"
+
+
+def _gif_palette():
+    """One fixed palette for every frame (stable colours, the same bytes): greys, and each
+    colour drawn blended toward the white background and the grey ground (antialiasing),
+    so that a state colour is never mapped to a neighbour's hue."""
     from PIL import Image
+    from matplotlib.colors import to_rgb
+
+    bases = [SWING_COLOUR, STANCE_COLOUR, FAR_SWING_COLOUR, FAR_STANCE_COLOUR,
+             _track_colour("L1"), _track_colour("R1")]
+    cols = [(v, v, v) for v in np.linspace(0.0, 1.0, 40)]
+    for c in bases:
+        rgb = np.array(to_rgb(c))
+        for bg in (1.0, 0.92):
+            cols += [tuple(a * rgb + (1 - a) * bg) for a in np.linspace(0.2, 1.0, 9)]
+    flat = [int(round(255 * v)) for c in cols for v in c]
+    pal = Image.new("P", (1, 1))
+    pal.putpalette(flat + flat[:3] * (256 - len(cols)))
+    return pal
+
+
+def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400,
+                   fmt: str = "gif", size=(10.0, 5.0), dpi: int = 80) -> Path:
+    """Side-view animation following the body (800 x 400 px by default): the near (left)
+    legs thick, the far (right) legs thin and lighter, each red while in its return stroke
+    and blue in its power stroke; under it a strip with the last ANIM_HISTORY_S s of return
+    strokes per leg as in gait.png and a box per leg with its state now; the time.
+    fmt 'gif' (pillow), 'mp4' (ffmpeg), or 'auto'. The GIF is drawn by blitting: the static
+    parts (axes, labels) are drawn once, each frame redraws only what moves."""
+    import matplotlib
+    from PIL import Image, ImageDraw, ImageFont
 
     run = load_run(run)
     s = run.series
@@ -440,29 +548,83 @@ def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400
         fmt = "mp4" if shutil.which("ffmpeg") else "gif"
     if fmt == "mp4" and not shutil.which("ffmpeg"):
         raise RuntimeError("mp4 needs ffmpeg, which is not installed; use fmt='gif'")
+    blit = fmt == "gif"
     out = _out(run, path, f"walk.{fmt}")
     ticks, frame_s = _frame_ticks(s, fps, max_frames)
     L = run.robot.get("body", {}).get("length", 0.4)
-    z_top = float(np.nanmax(s.body_z)) + 0.06
-    z_bot = min(-0.04, float(np.nanmin(s.body_z)) - 0.16)  # a strip of ground under the feet
-    half = max(0.65 * L, 0.5 * (z_top - z_bot) * size[0] / size[1])
-    z_bot = z_top - 2 * half * size[1] / size[0]
     fig = Figure(figsize=size, dpi=dpi)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
+    strip_h = 0.30            # share of the height for the leg-state strip
+    ax = fig.add_axes((0.01, strip_h + 0.01, 0.98, 0.98 - strip_h))
+    axs = fig.add_axes((0.05, 0.08, 0.93, strip_h - 0.11))
+    ax_w, ax_h = 0.98 * size[0], (0.98 - strip_h) * size[1]
+    z_top = float(np.nanmax(s.body_z)) + 0.05
+    z_bot = min(-0.02, float(np.nanmin(s.body_z)) - 0.14)
+    half = max(0.75 * L, 0.5 * (z_top - z_bot) * ax_w / ax_h)
+    z_bot = z_top - 2 * half * ax_h / ax_w
     x_all_lo, x_all_hi = float(np.nanmin(s.body_x)) - 2 * half, float(np.nanmax(s.body_x)) + 2 * half
-    _draw_terrain(ax, run.terrain, x_all_lo, x_all_hi)
+    # the ground: each distinct track's line, and under the first a filled patch of the
+    # visible stretch only (a fill of the whole run costs more to draw at every frame)
+    grounds = _terrain_lines(run.terrain)
+    ground_fill = Polygon([[0, 0]], closed=True, fc="0.92", ec="none", zorder=0)
+    ax.add_patch(ground_fill)
+    for name, x, z in grounds:
+        xs, zs = clip_polyline(x, z, x_all_lo, x_all_hi)
+        ax.plot(xs, zs, lw=1.6, zorder=6, alpha=0.85,
+                color="0.25" if len(grounds) == 1 else _track_colour(name))
+    moving = [ground_fill, *ax.lines]   # the ground moves with the camera
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
     ax.set_ylim(z_bot, z_top)
-    body = Polygon(body_outline(run.robot, 0, 0, 0), closed=True, fc="0.3", ec="black", zorder=4)
+    # every frame's view is 2 * half wide: lay the axes out for the first one (blitting
+    # draws the artists only, so the box must be right before the background is taken)
+    ax.set_xlim(float(s.body_x[0]) - half, float(s.body_x[0]) + half)
+    body = Polygon(body_outline(run.robot, 0, 0, 0), closed=True, fc="0.35", ec="black", zorder=4)
     ax.add_patch(body)
-    # right legs (far side) drawn first and thinner, left legs (near side) on top
-    lines = {leg: ax.plot([], [], color=LEFT_COLOUR if leg[0] == "L" else RIGHT_COLOUR,
-                          lw=2.2 if leg[0] == "L" else 1.6, marker="o", ms=2.5,
-                          zorder=5 if leg[0] == "L" else 3)[0] for leg in LEGS}
-    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
+    # right legs (far side) drawn first, thinner and lighter; left legs (near side) on top
+    lines = {leg: ax.plot([], [], lw=3.0 if leg[0] == "L" else 1.8, marker="o",
+                          ms=3.5 if leg[0] == "L" else 2.5, zorder=5 if leg[0] == "L" else 3,
+                          solid_capstyle="round")[0] for leg in LEGS}
+    colours = {leg: (SWING_COLOUR, STANCE_COLOUR) if leg[0] == "L" else
+               (FAR_SWING_COLOUR, FAR_STANCE_COLOUR) for leg in LEGS}
+    ax.text(0.99, 0.97, "near side L thick, far side R thin\nred = swing, blue = stance",
+            transform=ax.transAxes, fontsize=9, va="top", ha="right")
+    # leg-state strip in time relative to now: gait.png's bars slide left under fixed ticks
+    dt = s.dt if s.n > 1 else 0.01
+    box_w = 0.3   # s, width of the state box right of "now"
+    rects = []
+    for row, leg in enumerate(LEGS):
+        y = len(LEGS) - 1 - row
+        rects += [[(a, y - 0.35), (a + w, y - 0.35), (a + w, y + 0.35), (a, y + 0.35)]
+                  for a, w in swing_intervals(s.t, s.swing[row])]
+    bars = PolyCollection(rects, facecolors="black", edgecolors="none")
+    axs.add_collection(bars)
+    axs.set_yticks(range(len(LEGS)))
+    axs.set_yticklabels(list(reversed(LEGS)), fontsize=8)
+    axs.set_ylim(-0.6, len(LEGS) - 0.4)
+    axs.set_xlim(-ANIM_HISTORY_S, 0.05 + box_w + dt)
+    axs.set_xticks(np.arange(-math.floor(ANIM_HISTORY_S), 0.5, 1.0))
+    axs.set_xticklabels([f"{v:.0f} s" if v else "now" for v in axs.get_xticks()], fontsize=8)
+    axs.tick_params(axis="x", pad=1)
+    axs.axhline(2.5, color="0.6", lw=0.8)
+    axs.axvline(0.0, color="0.4", lw=1.0)
+    axs.set_title("black = return stroke (swing); box = state now", fontsize=8, pad=2, loc="left")
+    boxes = PolyCollection([[(0.05, y - 0.4), (0.05 + box_w, y - 0.4), (0.05 + box_w, y + 0.4),
+                             (0.05, y + 0.4)] for y in range(len(LEGS) - 1, -1, -1)],
+                           lw=0.8, edgecolors="black", zorder=5)
+    axs.add_collection(boxes)
+    moving += [body, *lines.values(), bars, boxes]
+    # the time is drawn by PIL on the finished frame: a matplotlib text costs ~8 ms a frame
+    font = ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" /
+                                  "DejaVuSansMono.ttf"), 15)
+    text_xy = (int(0.02 * dpi * size[0]), int(0.03 * dpi * size[1]))
+    background = None
+    if blit:
+        for a in moving:
+            a.set_animated(True)
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
     images = []
     mp4_writer = None
     if fmt == "mp4":
@@ -471,25 +633,34 @@ def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400
         mp4_writer.setup(fig, str(out), dpi=dpi)
     palette_img = None
     for k in ticks:
+        t = float(s.t[k])
         bx, bz = float(s.body_x[k]), float(s.body_z[k])
         bp = float(s.pitch[k]) if s.pitch is not None else 0.0
         body.set_xy(body_outline(run.robot, bx, bz, bp))
         for i, (leg, pts) in enumerate(_legs_at(run, s, int(k))):
             lines[leg].set_data(pts[:, 0], pts[:, 1])
-            lines[leg].set_linestyle("--" if s.swing[i, k] else "-")
+            lines[leg].set_color(colours[leg][0 if s.swing[i, k] else 1])
+        boxes.set_facecolors([SWING_COLOUR if sw else STANCE_COLOUR for sw in s.swing[:, k]])
         ax.set_xlim(bx - half, bx + half)
-        label.set_text(f"t = {s.t[k]:5.2f} s   x = {bx:5.2f} m")
+        if grounds:
+            xs, zs = clip_polyline(grounds[0][1], grounds[0][2], bx - half, bx + half)
+            ground_fill.set_xy(np.column_stack([np.r_[xs, xs[-1], xs[0]],
+                                                np.r_[zs, z_bot - 1.0, z_bot - 1.0]]))
+        bars.set_transform(Affine2D().translate(-t, 0.0) + axs.transData)
+        stamp = f"t = {t:6.2f} s   x = {bx:5.2f} m"
         if mp4_writer is not None:
+            ax.set_title(stamp, fontsize=10, loc="left", y=0.9)
             mp4_writer.grab_frame()
             continue
-        canvas.draw()
+        canvas.restore_region(background)
+        for a in sorted(moving, key=lambda a: a.get_zorder()):
+            fig.draw_artist(a)
         img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(),
                                "raw", "RGBA", 0, 1).convert("RGB")
-        if palette_img is None:  # one palette for the whole film: stable colours, same bytes
-            palette_img = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
-            images.append(palette_img)
-        else:
-            images.append(img.quantize(palette=palette_img, dither=Image.Dither.NONE))
+        ImageDraw.Draw(img).text(text_xy, stamp, fill=(0, 0, 0), font=font)
+        if palette_img is None:
+            palette_img = _gif_palette()
+        images.append(img.quantize(palette=palette_img, dither=Image.Dither.NONE))
     if mp4_writer is not None:
         mp4_writer.finish()
         return out
