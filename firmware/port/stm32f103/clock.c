@@ -40,9 +40,9 @@ int wn_clock_init(void)
     return wait_set(&RCC_CFGR, RCC_CFGR_SWS_Msk, RCC_CFGR_SWS_PLL);
 }
 
-void wn_systick_init(void)
+void wn_systick_init(uint32_t cpu_hz)
 {
-    SYST_RVR = 72000u - 1u; /* 72 MHz / 72000 = 1 kHz */
+    SYST_RVR = cpu_hz / 1000u - 1u; /* 72 MHz / 72000 = 1 kHz */
     SYST_CVR = 0u;
     SYST_CSR = SYST_CSR_CLKSOURCE | SYST_CSR_ENABLE;
 }

@@ -24,8 +24,10 @@ typedef enum {
 /* HSE + PLL to 72 MHz. 0 = ok, -1 = HSE or PLL did not come up (the board then keeps
  * running from the 8 MHz HSI: CAN bit timing would be wrong, so main() does not start CAN). */
 int wn_clock_init(void);
-/* SysTick: LOAD 71999, processor clock, enabled, no interrupt. */
-void wn_systick_init(void);
+/* SysTick at 1 kHz from the processor clock of cpu_hz (72 MHz: LOAD 71999; 8 MHz when the
+ * board runs on the HSI because the crystal failed, so that time and the watchdog kicks stay
+ * right), enabled, no interrupt. */
+void wn_systick_init(uint32_t cpu_hz);
 /* 1 if a millisecond has passed since the last call (reads SYST_CSR once). */
 int wn_systick_elapsed(void);
 /* IWDG: /64 prescaler, reload 31: (31 + 1) * 64 / 40 kHz = 51.2 ms; started, cannot stop. */

@@ -147,7 +147,7 @@ int main(void)
     wn_board_t *b = &board;
     b->diag.reset_cause = (uint8_t)wn_reset_cause();
     b->clock_ok = (wn_clock_init() == 0) ? 1u : 0u;
-    wn_systick_init();
+    wn_systick_init(b->clock_ok ? 72000000u : 8000000u); /* PLL, or still the 8 MHz HSI */
     wn_leg_io_init();
     wn_iwdg_start();
     wn_debounce_init(&b->contact);
