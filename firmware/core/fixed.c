@@ -296,7 +296,9 @@ static uint32_t isqrt32_floor(uint32_t n)
     y = (x + n / x) >> 1;
     while (y < x) {
         x = y;
-        y = (x + n / x) >> 1;
+        /* x >= 1 here: every y is >= 1 (x = 1 gives (1 + n) / 2 with n >= 1, x >= 2 gives
+         * at least x / 2), which the analyzer does not carry through the loop. */
+        y = (x + n / x) >> 1; /* NOLINT(clang-analyzer-core.DivideZero) */
     }
     return x;
 }

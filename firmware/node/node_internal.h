@@ -25,5 +25,8 @@ void wn_node_queue_leg_state(wn_node_t *n);
 void wn_node_queue_heartbeat(wn_node_t *n, wn_ms_t now);
 void wn_node_queue_diagnostics(wn_node_t *n);
 void wn_node_queue_estop(wn_node_t *n, uint8_t reason);
+/* Latch the emergency stop (if not latched yet): hold the joints where they were measured
+ * in the last step, keep the reason and the node id that stopped us. */
+void wn_node_latch_estop(wn_node_t *n, uint8_t reason, uint8_t source);
 
 #endif

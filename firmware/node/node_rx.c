@@ -173,21 +173,13 @@ static wn_rx_result_t rx_body_command(wn_node_t *n, wn_ms_t now, const uint8_t *
 static wn_rx_result_t rx_emergency_stop(wn_node_t *n, uint32_t node, const uint8_t *d)
 {
     struct walknet_dbc_emergency_stop_t m;
-    unsigned i;
     (void)walknet_dbc_emergency_stop_unpack(&m, d, WALKNET_DBC_EMERGENCY_STOP_LENGTH);
     if (!walknet_dbc_emergency_stop_reason_is_in_range(m.reason)) {
         return drop(n, WN_DROP_RANGE);
     }
     wn_node_count(&n->rx_ok);
     if (m.stop) {
-        if (!n->estop) {
-            n->estop = 1;
-            n->estop_reason = m.reason;
-            n->estop_source = (uint8_t)node;
-            for (i = 0; i < WN_JOINTS; i++) {
-                n->hold[i] = n->last_q[i]; /* hold where the leg is now */
-            }
-        }
+        wn_node_latch_estop(n, m.reason, (uint8_t)node);
     } else if (node == WN_NODE_ID_BODY && n->estop) {
         n->estop = 0;
         n->agent_ready = 0; /* restart the agent from the sensors at the next step */

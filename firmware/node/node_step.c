@@ -105,23 +105,29 @@ void wn_node_step(wn_node_t *n, wn_ms_t now, const wn_sensors_t *sensors)
     n->last_step_ms = now;
 }
 
-void wn_node_request_estop(wn_node_t *n, uint8_t reason)
+void wn_node_latch_estop(wn_node_t *n, uint8_t reason, uint8_t source)
 {
     unsigned i;
+    if (n->estop) {
+        return; /* the first stop's reason and source are kept */
+    }
+    n->estop = 1;
+    n->estop_reason = reason;
+    n->estop_source = source;
+    for (i = 0; i < WN_JOINTS; i++) {
+        n->hold[i] = n->last_q[i]; /* hold where the leg is now */
+    }
+}
+
+void wn_node_request_estop(wn_node_t *n, uint8_t reason)
+{
     if (!walknet_dbc_emergency_stop_l1_reason_is_in_range(reason)) {
         /* A stop is never lost to a bad argument, but our frame must be one that the others
          * accept (they drop a REASON outside the DBC range): an unknown reason is a fault of
          * this node. */
         reason = WALKNET_DBC_EMERGENCY_STOP_L1_REASON_NODE_FAULT_CHOICE;
     }
-    if (!n->estop) {
-        n->estop = 1;
-        n->estop_reason = reason;
-        n->estop_source = n->node_id;
-        for (i = 0; i < WN_JOINTS; i++) {
-            n->hold[i] = n->last_q[i];
-        }
-    }
+    wn_node_latch_estop(n, reason, n->node_id);
     n->state = WN_NODE_FAULT;
     wn_node_queue_estop(n, reason);
 }

@@ -105,15 +105,11 @@ static uint16_t add_sat16(uint16_t a, uint16_t b)
     return (uint16_t)(s > 0xFFFFu ? 0xFFFFu : s);
 }
 
-uint32_t wn_runner_run(wn_runner_t *r, uint32_t ticks, const wn_runner_hooks_t *h)
+/* Six agents at their rest posture, nobody heard yet. */
+static void runner_init(wn_runner_t *r)
 {
     static const wn_leg_state_t never_heard = {0};
-    char line[LINE_MAX];
-    wn_agent_output_t out[WN_LEG_COUNT];
-    uint16_t dt_ms;
-    uint32_t tick;
     int leg, k;
-
     for (leg = 0; leg < WN_LEG_COUNT; ++leg) {
         wn_config_t cfg;
         wn_config_default(&cfg, (wn_leg_id_t)leg);
@@ -127,6 +123,51 @@ uint32_t wn_runner_run(wn_runner_t *r, uint32_t ticks, const wn_runner_hooks_t *
     }
     r->body_x = 0;
     r->hash = WN_FNV1A_INIT;
+}
+
+/* One leg's tick: its sensors from the plant, its neighbour table from the bus of the
+ * last tick, the agent step between the hooks, its output line (written into line, of
+ * LINE_MAX chars). One clock for all six: leg 0's control period. */
+static void runner_step_leg(wn_runner_t *r, const wn_runner_hooks_t *h, uint32_t tick, int leg,
+                            const wn_body_command_t *cmd, wn_agent_output_t *out, char *line)
+{
+    wn_agent_t *a = &r->agent[leg];
+    const wn_ms_t now = tick * r->agent[0].cfg.movement.control_period_ms;
+    wn_sensors_t s;
+    wn_neighbour_table_t nb;
+    wn_vec2_t foot;
+    int j, k;
+    for (k = 0; k < WN_JOINTS; ++k) {
+        s.joint_angle[k] = r->q[leg][k];
+    }
+    foot = wn_dk_foot(&a->cfg.geometry, r->q[leg]);
+    s.ground_contact = (uint8_t)(foot.z <= ground_z(r, &a->cfg, foot.x) + CONTACT_TOLERANCE);
+    for (j = 0; j < WN_LEG_COUNT; ++j) {
+        nb.leg[j].state = r->heard[j];
+        nb.leg[j].age_ms = r->age_ms[j];
+        nb.leg[j].valid = (uint8_t)(r->ever_heard[j] && j != leg &&
+                                    r->age_ms[j] < a->cfg.stale_after_ms);
+    }
+    if (h->step_begin != 0) {
+        h->step_begin(h->ctx);
+    }
+    wn_agent_step(a, now, &s, cmd, &nb, out);
+    if (h->step_end != 0) {
+        h->step_end(h->ctx);
+    }
+    leg_line(line, tick, leg, s.ground_contact, out);
+    emit(r, h, line);
+}
+
+uint32_t wn_runner_run(wn_runner_t *r, uint32_t ticks, const wn_runner_hooks_t *h)
+{
+    char line[LINE_MAX];
+    wn_agent_output_t out[WN_LEG_COUNT];
+    uint16_t dt_ms;
+    uint32_t tick;
+    int leg, k;
+
+    runner_init(r);
     dt_ms = r->agent[0].cfg.movement.control_period_ms;
 
     {
@@ -148,7 +189,6 @@ uint32_t wn_runner_run(wn_runner_t *r, uint32_t ticks, const wn_runner_hooks_t *
     }
 
     for (tick = 0; tick < ticks; ++tick) {
-        const wn_ms_t now = tick * dt_ms;
         const int dropout = tick >= ticks / 2u && tick < ticks / 2u + DROPOUT_TICKS;
         wn_body_command_t cmd;
         body_command(tick, ticks, &r->agent[0].cfg, &cmd);
@@ -157,31 +197,7 @@ uint32_t wn_runner_run(wn_runner_t *r, uint32_t ticks, const wn_runner_hooks_t *
             r->age_ms[leg] = add_sat16(r->age_ms[leg], dt_ms);
         }
         for (leg = 0; leg < WN_LEG_COUNT; ++leg) {
-            wn_agent_t *a = &r->agent[leg];
-            wn_sensors_t s;
-            wn_neighbour_table_t nb;
-            wn_vec2_t foot;
-            int j;
-            for (k = 0; k < WN_JOINTS; ++k) {
-                s.joint_angle[k] = r->q[leg][k];
-            }
-            foot = wn_dk_foot(&a->cfg.geometry, r->q[leg]);
-            s.ground_contact = (uint8_t)(foot.z <= ground_z(r, &a->cfg, foot.x) + CONTACT_TOLERANCE);
-            for (j = 0; j < WN_LEG_COUNT; ++j) {
-                nb.leg[j].state = r->heard[j];
-                nb.leg[j].age_ms = r->age_ms[j];
-                nb.leg[j].valid = (uint8_t)(r->ever_heard[j] && j != leg &&
-                                            r->age_ms[j] < a->cfg.stale_after_ms);
-            }
-            if (h->step_begin != 0) {
-                h->step_begin(h->ctx);
-            }
-            wn_agent_step(a, now, &s, &cmd, &nb, &out[leg]);
-            if (h->step_end != 0) {
-                h->step_end(h->ctx);
-            }
-            leg_line(line, tick, leg, s.ground_contact, &out[leg]);
-            emit(r, h, line);
+            runner_step_leg(r, h, tick, leg, &cmd, &out[leg], line);
         }
         /* Ideal servos and a bus with one tick of latency. */
         for (leg = 0; leg < WN_LEG_COUNT; ++leg) {

@@ -33,7 +33,7 @@ uint32_t wn_host_receive_packed(wn_node_t *n, uint32_t now, const uint8_t *buf, 
     uint32_t i, accepted = 0;
     wn_can_frame_t f;
     for (i = 0; i < count; i++) {
-        unpack_frame(buf + i * WN_HOST_FRAME_BYTES, &f);
+        unpack_frame(buf + (size_t)i * WN_HOST_FRAME_BYTES, &f);
         if (wn_node_receive(n, now, &f) == WN_RX_ACCEPTED) {
             accepted++;
         }
@@ -63,7 +63,7 @@ uint32_t wn_host_step(wn_node_t *n, uint32_t now, int32_t q0, int32_t q1, int32_
     out->aep_x = n->out.aep_x;
     out->estop = n->estop;
     while (k < tx_max && wn_node_tx_pop(n, &f)) {
-        pack_frame(&f, tx + k * WN_HOST_FRAME_BYTES);
+        pack_frame(&f, tx + (size_t)k * WN_HOST_FRAME_BYTES);
         k++;
     }
     return k;
