@@ -11,7 +11,7 @@
 
 BOARD_SRC_DIR := firmware/port/stm32f103
 BOARD_DIR     := $(BUILD)/stm32f103
-BOARD_PORTABLE_SRC := $(addprefix $(BOARD_SRC_DIR)/,board_config.c board_diag.c calib.c crc32.c debounce.c)
+BOARD_PORTABLE_SRC := $(addprefix $(BOARD_SRC_DIR)/,board_config.c board_diag.c board_loop.c calib.c crc32.c debounce.c)
 
 HOST_EXTRA_SRC += $(BOARD_PORTABLE_SRC)
 TEST_CFLAGS += -I$(BOARD_SRC_DIR)
