@@ -36,6 +36,9 @@ $(BOARD_DIR)/obj/%.o: %.c $(wildcard firmware/include/walknet/*.h $(BOARD_SRC_DI
 	@mkdir -p $(dir $@)
 	$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) -c $< -o $@
 
+# mk/can.mk is read after this file, so $(GEN_HEADERS) above lacks its codec header yet: name it.
+$(BOARD_OBJ): $(BUILD)/gen/walknet_dbc.h
+
 $(BOARD_ELF): $(BOARD_OBJ) $(BOARD_LDS)
 	$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -Wl,-Map=$(@:.elf=.map) -o $@ $(BOARD_OBJ)
 	$(BOARD_PREFIX)size $@
