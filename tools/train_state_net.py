@@ -4,6 +4,8 @@
     .venv/bin/python tools/train_state_net.py            # train both codings, print results
     .venv/bin/python tools/train_state_net.py --emit-c   # the Q16 C tables of state_net.c
     .venv/bin/python tools/train_state_net.py --noise    # the paper's noise-stability test
+        (one reading of it; every reading the paper leaves open, and why this one lands ten
+        times below the paper: tools/experiments/oscillators.py, docs/experiments.md section 1)
     .venv/bin/python tools/train_state_net.py --train-sensory  # also train PEP/AEP units
 
 A fully connected recurrent net of four linear units (RS, PS, PEP, AEP); the output of
@@ -117,6 +119,9 @@ def noise(args):
         print("            a: " + " ".join(f"{a:5.2f}" for a, _, _ in curve[:: args.noise_print]))
         print("    disrupted: " + " ".join(f"{b:5.2f}" for _, b, _ in curve[:: args.noise_print]))
         print("   mean steps: " + " ".join(f"{m:5.1f}" for _, _, m in curve[:: args.noise_print]))
+    print("clipped linear units integrate the noise (loop gain 1 inside the code range), so these "
+          "thresholds depend on the run length; the other readings (threshold units, noise "
+          "placement, criteria): tools/experiments/oscillators.py, docs/experiments.md section 1")
 
 
 def main(argv=None):

@@ -104,24 +104,25 @@ def training_part(seeds, epochs):
         hs = np.array([sn.train(coding, seed=s, epochs=epochs).history for s in seeds])
         out["curves"][kind] = {"median": np.median(hs, 0).tolist(), "min": hs.min(0).tolist(),
                                "max": hs.max(0).tolist()}
-    readings = [  # (label, kind, mode, train_sensory, start_range)
-        ("per-pattern, motor units (ours)", "per-pattern", False, 1.0),
-        ("per-pattern, start weights in [-0.1, 0.1]", "per-pattern", False, 0.1),
-        ("per-pattern, start weights in [-3, 3]", "per-pattern", False, 3.0),
-        ("per-pattern, sensory units trained too", "per-pattern", True, 1.0),
-        ("batch, motor units", "batch", False, 1.0),
-        ("batch, sensory units trained too", "batch", True, 1.0),
+    readings = [  # (label, mode, train_sensory, start_range, learning rate)
+        ("per-pattern, motor units (ours, the firmware's)", "per-pattern", False, 1.0, sn.LEARNING_RATE),
+        ("per-pattern, start weights in [-0.1, 0.1]", "per-pattern", False, 0.1, sn.LEARNING_RATE),
+        ("per-pattern, start weights in [-3, 3]", "per-pattern", False, 3.0, sn.LEARNING_RATE),
+        ("per-pattern, sensory units trained too", "per-pattern", True, 1.0, sn.LEARNING_RATE),
+        ("batch, motor units", "batch", False, 1.0, sn.LEARNING_RATE),
+        ("batch, sensory units trained too", "batch", True, 1.0, sn.LEARNING_RATE),
+        ("per-pattern, learning rate 0.04 (not the paper's 0.1)", "per-pattern", False, 1.0, 0.04),
     ]
-    for label, mode, sens, rng_ in readings:
+    for label, mode, sens, rng_, lr in readings:
         row = {"reading": label}
         for kind in ("excitatory", "mixed"):
             coding = sn.CODING[kind]
             goals, finals, plateaus = [], [], []
             for s in seeds:
                 if mode == "batch":
-                    h, _ = train_batch(coding, s, epochs, train_sensory=sens, start_range=rng_)
+                    h, _ = train_batch(coding, s, epochs, lr=lr, train_sensory=sens, start_range=rng_)
                 else:
-                    h = sn.train(coding, seed=s, epochs=epochs, train_sensory=sens,
+                    h = sn.train(coding, seed=s, epochs=epochs, lr=lr, train_sensory=sens,
                                  start_range=rng_).history
                 goals.append(epochs_to(h))
                 finals.append(float(h[-1]))
@@ -476,15 +477,15 @@ def wrow(w):
 def tables(res):
     tr, no = res["training"], res["noise"]
     n_seeds = len(tr["seeds"])
-    md = ["# Experiment 1: oscillators (paper section 2, Figs 2, 3a, Table 1)\n"]
-    md.append(f"## Delta-rule training ({n_seeds} start-weight seeds, {tr['epochs']} epochs)\n")
-    md.append("Epochs until the summed squared error of an epoch is below 0.01, median [min-max] over the seeds.\n")
+    md = ["# Experiment 1: oscillators (paper section 2, Figs 2, 3a, Table 1)\n\n"]
+    md.append(f"## Delta-rule training ({n_seeds} start-weight seeds, {tr['epochs']} epochs)\n\n")
+    md.append("Epochs until the summed squared error of an epoch is below 0.01, median [min-max] over the seeds.\n\n")
     rows = [["**paper**", f"{PAPER_EPOCHS_EXC} (\"< 0.01 after 180 epochs\")",
              f"never (\"could not be made smaller than {PAPER_MIXED_ERROR}\")"]]
     rows += [[r["reading"], fmt_ep(r["excitatory"]), fmt_ep(r["mixed"])] for r in tr["readings"]]
     md.append(md_table(["reading of the Delta rule", "excitatory (0/1)", "mixed (±0.5)"], rows))
     wt = tr["weights"]
-    md.append("\n## Weights w[receiver][sender], senders RS, PS, PEP, AEP\n")
+    md.append("\n## Weights w[receiver][sender], senders RS, PS, PEP, AEP\n\n")
     md.append(md_table(["net", "RS <-", "PS <-", "SSE on the 4 patterns (RS, PS)"], [
         ["Fig 3a (paper)", wrow(wt["fig3a"][0]), wrow(wt["fig3a"][1]), f"{wt['fig3a_sse_motor']:.3g}"],
         ["excitatory, learned", wrow(wt["excitatory_learned"][0]), wrow(wt["excitatory_learned"][1]), "0"],
@@ -497,11 +498,11 @@ def tables(res):
               f"are negatives of each other): over the seeds it ranges {fd['min']:.2f} .. {fd['max']:.2f}; "
               f"Table 1 has -1.00.\n")
     md.append(f"\n## Noise test ({no['groups']} groups of {no['runs_per_group']} seeded runs per amplitude, "
-              f"amplitudes 0..{no['amps'][-1]:g} in steps of {no['amps'][1]:g})\n")
+              f"amplitudes 0..{no['amps'][-1]:g} in steps of {no['amps'][1]:g})\n\n")
     md.append("Threshold = the smallest amplitude at which at least half of a group's runs are disrupted; "
               "mean ± sd over the groups. Baseline: " + ACTS["clip"] + "; noise " + NOISES["uniform"] +
               "; sensors = the leg's thresholds; integrator leg, 10-iteration stroke; " + CRITERIA["stall"] +
-              "; 1000 iterations.\n")
+              "; 1000 iterations.\n\n")
     rows = [["", "**paper**", "**0.25**", "**0.50**", "**0.76**", "yes", ""]]
     for r in no["rows"]:
         n = r["nets"]
@@ -524,7 +525,7 @@ def tables(res):
     b = no["threshold_unit_bounds"]
     md.append("\nWorst-case bound with threshold units and noise bounded by ±a on each line (below it no run "
               "can be disrupted): " + ", ".join(f"{k} {b[k]:.3f}" for k in KINDS) + ".\n")
-    md.append("\n## The mixed net over training seeds (its untrained direction w_self + w_cross)\n")
+    md.append("\n## The mixed net over training seeds (its untrained direction w_self + w_cross)\n\n")
     md.append(md_table(["seed", "RS: w_self + w_cross", "PS: w_self + w_cross", "baseline", "threshold units"],
                        [[e["seed"], f"{e['rs_self_plus_cross']:.2f}", f"{e['ps_self_plus_cross']:.2f}",
                          fmt_th(e["baseline"]), fmt_th(e["threshold"])] for e in no["mixed_free_direction"]]))
@@ -542,6 +543,17 @@ def md_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     return "\n".join(lines) + "\n"
+
+
+def save_png(fig, path):
+    """A small PNG (palette of 64 colours): these figures are copied into docs/img/."""
+    import io
+
+    from PIL import Image
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    buf.seek(0)
+    Image.open(buf).convert("RGB").quantize(colors=64).save(path, optimize=True)
 
 
 COLORS = {"inhibitory": "tab:red", "mixed": "tab:purple", "excitatory": "tab:blue"}
@@ -577,7 +589,7 @@ def plot_training(tr, path):
     ax.legend(fontsize=8, loc="lower left")
     ax.grid(alpha=0.3, which="major")
     fig.tight_layout()
-    fig.savefig(path)
+    save_png(fig, path)
     plt.close(fig)
 
 
@@ -642,7 +654,7 @@ def plot_noise(no, path):
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.05), ncol=3)
     ax.grid(alpha=0.3, axis="x")
     fig.tight_layout()
-    fig.savefig(path)
+    save_png(fig, path)
     plt.close(fig)
 
 
