@@ -79,6 +79,44 @@ def body_lower_edge(geometry: RobotGeometry, pose) -> tuple[list, list]:
     return [p[0] for p in hull], [p[1] for p in hull]
 
 
+class FallJudge:
+    """judge_fall for one robot in one world, with what does not change precomputed (it
+    runs at every control tick)."""
+
+    def __init__(self, geometry: RobotGeometry, terrain: Terrain, physics: PhysicsParams):
+        self.geometry = geometry
+        self.hl, self.hh = geometry.body.length / 2, geometry.body.height / 2
+        self.hips = [(leg.hip_x, leg.hip_z) for leg in geometry.legs]
+        self.leg_tracks = list(terrain.tracks)
+        self.tracks = []
+        for t in terrain.tracks:
+            if all(t is not u for u in self.tracks):
+                self.tracks.append(t)
+        self.margin, self.clearance = physics.body_margin, physics.hip_clearance
+
+    def __call__(self, pose, body_touch: bool = False) -> Optional[str]:
+        if body_touch:
+            return "body"
+        x, z, pitch = pose
+        c, s = math.cos(pitch), math.sin(pitch)
+        hl, hh = self.hl, self.hh
+        # Cheap bounds first: the box's lowest corner and the lowest hip against the highest
+        # ground under the box's x range; the exact tests only when a bound fails.
+        reach = hl * abs(c) + hh * abs(s)
+        top = max(t.max_height(x - reach, x + reach) for t in self.tracks)
+        if z - hh * abs(c) - hl * abs(s) - top < self.margin:
+            xs, zs = body_lower_edge(self.geometry, pose)
+            for t in self.tracks:
+                if t.clearance(xs, zs) < self.margin:
+                    return "body"
+        hz = [z + s * px + c * pz for px, pz in self.hips]
+        if min(hz) - top < self.clearance:
+            for name, (px, pz), h, track in zip(LEG_NAMES, self.hips, hz, self.leg_tracks):
+                if h - track.height_at(x + c * px - s * pz) < self.clearance:
+                    return f"hip {name}"
+        return None
+
+
 def judge_fall(geometry: RobotGeometry, terrain: Terrain, pose, physics: PhysicsParams,
                body_touch: bool = False) -> Optional[str]:
     """Why the robot at pose (x, z, pitch) counts as fallen, or None if it stands.
@@ -90,25 +128,7 @@ def judge_fall(geometry: RobotGeometry, terrain: Terrain, pose, physics: Physics
     - "hip <leg>": that leg's hip less than physics.hip_clearance above its own track at
       the hip's x (the legs have folded under the body, even where the body is clear).
     A body that stands on its legs over a block it clears is not fallen."""
-    if body_touch:
-        return "body"
-    xs, zs = body_lower_edge(geometry, pose)
-    low, margin = min(zs), physics.body_margin
-    tracks = []
-    for t in terrain.tracks:
-        if all(t is not u for u in tracks):
-            tracks.append(t)
-    for t in tracks:
-        # cheap bound first: the lowest corner over the highest ground under the box
-        if low - t.max_height(xs[0], xs[-1]) < margin and t.clearance(xs, zs) < margin:
-            return "body"
-    x, z, pitch = pose
-    c, s = math.cos(pitch), math.sin(pitch)
-    for name, leg, track in zip(LEG_NAMES, geometry.legs, terrain.tracks):
-        hx, hz = x + c * leg.hip_x - s * leg.hip_z, z + s * leg.hip_x + c * leg.hip_z
-        if hz - track.height_at(hx) < physics.hip_clearance:
-            return f"hip {name}"
-    return None
+    return FallJudge(geometry, terrain, physics)(pose, body_touch)
 
 
 class Plant:
@@ -201,6 +221,7 @@ class Plant:
         self._targets = q0.copy()
         self._max_torque = self.servo.max_torque
 
+        self._judge_fall = FallJudge(self.geometry, self.terrain, self.physics)
         self._foot_index = {sid: i for i, sid in enumerate(self._foot_shapes)}
         self._foot_touch = np.zeros(N_LEGS, dtype=np.int64)
         self._body_touch = 0
@@ -314,8 +335,7 @@ class Plant:
             if self.touchdown_ground_max is None or h > self.touchdown_ground_max:
                 self.touchdown_ground_max = h
         self._contact_prev = self._contact
-        cause = judge_fall(self.geometry, self.terrain, self._pose, self.physics,
-                           self._body_touch > 0)
+        cause = self._judge_fall(self._pose, self._body_touch > 0)
         down = cause is not None
         if down and not self.fallen:
             self.falls += 1
