@@ -1,5 +1,5 @@
 # mk/agent.mk - the leg agent's golden vectors and the host demo (owner: agent).
-# See docs/parts/agent.md.
+# See docs/firmware.md sections 1, 3, 4 and 7.
 #
 #   make demo     six agents on the ideal kinematic plant, printed tick by tick summary
 #

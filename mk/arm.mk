@@ -1,5 +1,5 @@
 # mk/arm.mk - Cortex-M0/M3 cross builds, QEMU bit-exactness, no-float check, firmware bench.
-# Owner: arm. See docs/parts/arm.md.
+# Owner: arm. See docs/firmware.md section 9.
 #
 #   make firmware    every Arm image under $(BUILD)/arm/
 #   make size        flash and RAM of the agent in the Cortex-M images

@@ -1,4 +1,4 @@
-# mathkin: fixed-point arithmetic and leg kinematics (docs/parts/mathkin.md).
+# mathkin: fixed-point arithmetic and leg kinematics (docs/firmware.md sections 2 and 5).
 # Test vectors for tests/firmware/test_kinematics.c from the float model.
 KIN_VECTORS := $(BUILD)/gen/vectors/kinematics_vectors.h
 

@@ -1,5 +1,5 @@
 # mk/statenet.mk - golden vectors of the state net and the filters (owner: statenet).
-# See docs/parts/statenet.md.
+# See docs/firmware.md sections 4 and 6.
 #
 # The vectors are C headers made from the float models in host_sim/walknet_sim/reference/
 # by tools/vectors/*.py (plain python3, no venv needed). Only the two cmocka tests that

@@ -84,7 +84,7 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     c->v_min_log = WN_Q16_MILLI(10);
 
     /* 5: the closure places the tarsus exactly, so accuracy does not depend on the
-     * budget (docs/parts/mathkin.md); each iteration costs ~420 Cortex-M3 instructions.
+     * budget (docs/firmware.md sections 3 and 5); each iteration costs ~420 Cortex-M3 instructions.
      * (4 changed the coxa choice enough to fail the Box2D left-obstacle test.) */
     cfg->mmc_iterations = 5;
     cfg->mmc_tol = (wn_q16_t)13;            /* 0.2 mm = 13 LSB */

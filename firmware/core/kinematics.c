@@ -7,7 +7,7 @@
  * Units: lengths m, angles rad, all Q16 (wn_q16_t); internal ratios Q27/Q30 as named.
  * Float mirror: host_sim/walknet_sim/reference/kinematics.py (same steps, same order).
  *
- * MMC design (docs/parts/mathkin.md):
+ * MMC design (docs/firmware.md section 5):
  * - damping d = 4: X' = (c1 + c2)/4 + X/2 = (c1 + c2 + 2X) >> 2 (rounded), Jacobi update;
  * - R held at the target (the inverse problem), optionally L3 held too (mixed problem);
  * - segment rescaling by one Newton step of 1/sqrt (lengths stay within 1/8 of their

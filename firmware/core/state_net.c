@@ -15,7 +15,7 @@
  * Weights w[receiver][sender], unit order RS PS PEP AEP:
  *  - EXCITATORY (Fig 3a, default): learned by the Delta rule with 0/1 coding.
  *  - MIXED (Table 1): learned with +-0.5 coding (our training: see
- *    docs/parts/statenet.md for why it differs from the printed table).
+ *    docs/firmware.md section 6 for why it differs from the printed table).
  *  - INHIBITORY (Fig 2a): never obtained by training (paper); hand-wired Brown half
  *    centre: mutual inhibition RS<->PS (-1), tonic excitation +1 on both, AEP
  *    inhibits RS, PEP inhibits PS. It switches in two ticks through "both off" (the

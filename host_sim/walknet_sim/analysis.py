@@ -1,7 +1,7 @@
 """Gait measures of a run, from per-leg swing/contact series (trace.csv or can.log).
 
 Definitions (see ../shared/reference/walknet-parameters.md, "Gait classes and coordination
-measures", and docs/parts/analysis.md):
+measures", and docs/simulator.md section 9):
 - A leg's return stroke (swing) is the firmware's swing flag. Lift-off = the first tick with
   swing = 1 after a tick with swing = 0; touchdown = the first tick with swing = 0 after swing = 1.
   Event times are the times of those ticks, so durations are whole numbers of ticks.

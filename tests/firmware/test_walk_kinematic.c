@@ -13,7 +13,7 @@
  *   - from a same-x start (Fig 7b) and seeded random starts the same gait class
  *     dominates after a few steps as from the default start;
  *   - in the settled walk never fewer than 3 legs on the ground.
- * The measured numbers are printed (docs/parts/agent.md quotes them).
+ * The measured numbers are printed (docs/firmware.md section 7 quotes them).
  */
 #include <math.h>
 #include <setjmp.h>

@@ -80,7 +80,7 @@ typedef struct {
 } wn_config_t;
 
 /* The speed commands v that the defaults support (measured on the ideal kinematic
- * plant, tests/firmware/test_walk_kinematic.c, docs/parts/agent.md), m/s, Q16. */
+ * plant, tests/firmware/test_walk_kinematic.c, docs/firmware.md section 3), m/s, Q16. */
 #define WN_SPEED_MIN WN_Q16_MILLI(30)
 #define WN_SPEED_MAX WN_Q16_MILLI(250)
 

@@ -33,7 +33,7 @@ void wn_mmc_init(wn_mmc_t *m, const wn_leg_geometry_t *g, const wn_q16_t q[WN_JO
  * (stops early when the residual is below tol, m). Writes the joint angles (clipped
  * to the joint limits) and returns the number of iterations used. The result is the
  * warm start of the next call.
- * Implementation (kinematics.c, docs/parts/mathkin.md): d = 4, a weak pull of L1
+ * Implementation (kinematics.c, docs/firmware.md section 5): d = 4, a weak pull of L1
  * towards the rest direction resolves the redundancy; after the relaxation the coxa
  * direction is kept and femur and tibia are closed exactly onto the target, so the
  * tarsus error is a few um whatever max_iter is (max_iter only shapes how the coxa

@@ -22,7 +22,7 @@ _KIND = {0: "excitatory", 1: "inhibitory", 2: "mixed"}
 
 
 def default_config(leg):
-    """The defaults of wn_config_default(cfg, leg), in SI units (see docs/parts/agent.md)."""
+    """The defaults of wn_config_default(cfg, leg), in SI units (see docs/firmware.md section 3)."""
     seg = leg % 3  # 0 front, 1 middle, 2 hind
     hip_x = (0.150, 0.000, -0.150)[seg]
     L = 0.080
