@@ -412,6 +412,31 @@ def worst_case_bound(kind, r: Reading):
     return float(best)
 
 
+def stalled_share(kind, r: Reading, a, runs, seed=0):
+    """Share of iterations in which both motor units are on or both off (the leg does not
+    move) at noise amplitude a: where a wrong state is held (self-excitation) or ended at
+    once (cross-inhibition). Includes the inhibitory net's one both-off iteration per switch."""
+    w, b, (off, on) = net(kind, r)
+    rng = np.random.default_rng(seed)
+    rs, ps, pos = np.full(runs, off), np.full(runs, on), np.full(runs, r.stroke)
+    mid = 0.5 * (off + on)
+    both = 0
+    for _ in range(r.ticks):
+        x = np.stack([rs, ps, np.where(pos <= 1e-9, on, off), np.where(pos >= r.stroke - 1e-9, on, off)])
+        x = x + rng.uniform(-1.0, 1.0, x.shape) * a
+        s_rs, s_ps = b[RS] + w[RS] @ x, b[PS] + w[PS] @ x
+        if r.act == "threshold":
+            rs, ps = np.where(s_rs > mid, on, off), np.where(s_ps > mid, on, off)
+        else:
+            rs, ps = np.clip(s_rs, off, on), np.clip(s_ps, off, on)
+        pos = pos + (rs - ps) / (on - off)
+        both += int(np.sum(np.abs(rs - ps) < 1e-9))
+    return both / (runs * r.ticks)
+
+
+TRAP_AMP = 0.22   # between the excitatory and the inhibitory net's threshold-unit thresholds
+
+
 def noise_part(amps, groups, runs, quick=False, mixed_seeds=range(6)):
     base, vs = variants()
     rows = []
@@ -447,10 +472,12 @@ def noise_part(amps, groups, runs, quick=False, mixed_seeds=range(6)):
         for e, rr in zip(free, res):
             e[lab] = rr["summary"]
     bounds = {k: worst_case_bound(k, replace(base, act="threshold")) for k in KINDS}
+    stalled = {k: stalled_share(k, replace(base, act="threshold"), TRAP_AMP, 50 if quick else 200) for k in KINDS}
     return {"amps": list(map(float, amps)), "groups": groups, "runs_per_group": runs,
             "acts": ACTS, "noises": NOISES, "criteria": CRITERIA, "rows": rows,
             "closest": closest["reading"], "closest_ordered": closest_ordered["reading"] if closest_ordered else None,
-            "mixed_free_direction": free, "threshold_unit_bounds": bounds, "paper": PAPER_NOISE}
+            "mixed_free_direction": free, "threshold_unit_bounds": bounds,
+            "stalled_share_threshold_units": stalled, "stalled_amp": TRAP_AMP, "paper": PAPER_NOISE}
 
 
 # --------------------------------------------------------------------------- output
@@ -525,6 +552,9 @@ def tables(res):
     b = no["threshold_unit_bounds"]
     md.append("\nWorst-case bound with threshold units and noise bounded by ±a on each line (below it no run "
               "can be disrupted): " + ", ".join(f"{k} {b[k]:.3f}" for k in KINDS) + ".\n")
+    st = no["stalled_share_threshold_units"]
+    md.append(f"\nThreshold units at a = {no['stalled_amp']}: share of iterations with both motor units on or both "
+              "off (the leg does not move): " + ", ".join(f"{k} {100 * st[k]:.1f} %" for k in KINDS) + ".\n")
     md.append("\n## The mixed net over training seeds (its untrained direction w_self + w_cross)\n\n")
     md.append(md_table(["seed", "RS: w_self + w_cross", "PS: w_self + w_cross", "baseline", "threshold units"],
                        [[e["seed"], f"{e['rs_self_plus_cross']:.2f}", f"{e['ps_self_plus_cross']:.2f}",
