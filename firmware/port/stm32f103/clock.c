@@ -11,7 +11,7 @@
 
 #define WN_READY_POLLS 200000u
 
-static int wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t value)
+static int wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t value)
 {
     uint32_t n;
     for (n = 0u; n < WN_READY_POLLS; ++n) {

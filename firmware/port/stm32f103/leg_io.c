@@ -27,7 +27,7 @@ typedef char wn_pots_on_port_a[(WN_PIN_POT_ALPHA_PORT == WN_PIN_PORT_A && WN_PIN
 typedef char wn_servos_on_tim4[(WN_PIN_SERVO_ALPHA == 6 && WN_PIN_SERVO_BETA == 7 && WN_PIN_SERVO_GAMMA == 8 &&
                                 WN_PIN_SERVO_ALPHA_PORT == WN_PIN_PORT_B) ? 1 : -1]; /* TIM4_CH1..3 = PB6..8 */
 
-static int wait_clear(volatile uint32_t *reg, uint32_t mask)
+static int wait_clear(const volatile uint32_t *reg, uint32_t mask)
 {
     uint32_t n;
     for (n = 0u; n < WN_ADC_POLLS; ++n) {

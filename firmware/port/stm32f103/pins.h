@@ -28,7 +28,7 @@
 #define WN_PIN_PORT_A 0
 #define WN_PIN_PORT_B 1
 #define WN_PIN_PORT_C 2
-#define WN_PIN_ENUM(name, port, pin, fn, to) WN_PIN_##name = pin, WN_PIN_##name##_PORT = WN_PIN_PORT_##port,
+#define WN_PIN_ENUM(name, port, pin, fn, to) WN_PIN_##name = (pin), WN_PIN_##name##_PORT = WN_PIN_PORT_##port,
 enum wn_board_pin { WN_BOARD_PINS(WN_PIN_ENUM) WN_PIN_END_ };
 #undef WN_PIN_ENUM
 

@@ -26,9 +26,13 @@ void wn_reset_handler(void)
     const uint32_t *src = _sidata;
     uint32_t *dst = _sdata;
     SCB_VTOR = FLASH_APP_ADDR;
+    /* _sdata .. _edata and _sbss .. _ebss each bound one section (the linker script), as in
+     * every crt0; to the C model they are separate objects. */
+    /* cppcheck-suppress comparePointers */
     while (dst < _edata) {
         *dst++ = *src++;
     }
+    /* cppcheck-suppress comparePointers */
     for (dst = _sbss; dst < _ebss; ++dst) {
         *dst = 0u;
     }
