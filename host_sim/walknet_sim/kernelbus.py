@@ -1,0 +1,114 @@
+"""Lockstep over a real kernel bus (python-can `socketcan` on vcan0, can0): docs/socketcan.md.
+
+The simulator's tick (bus.py, simulation.py) assumes that when a node steps it has every frame
+sent in earlier ticks. On the in-process buses (walknet-sim, virtual) a send is delivered at
+once; through the kernel a frame reaches the other sockets a little later (vcan: through the
+network stack's receive path, microseconds to milliseconds under load). LockstepBus wraps one
+node's python-can Bus and keeps the promise: every bus on a channel shares a Ledger of how many
+frames were sent through it, and drain() (what bus.py calls for a node and the sniffer) waits,
+for at most `wait_s`, until it has received every frame the *other* buses of the channel sent
+before. What does not come in time is counted in `late` (and written off, so that one lost
+frame costs one timeout, not one per tick); the simulator reports the sum in summary.json
+(`bus_late_frames`) and a test asserts it is zero on vcan0.
+
+The ledger counts frames, it does not match them: the simulator must be the only sender on the
+channel (a foreign frame would be taken for one of ours). Listening processes (candump,
+walknet-sim sniff) are fine.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any, Optional
+
+import can
+
+DEFAULT_WAIT_S = 0.5
+"""Bound of the wait for the frames of the previous tick, s (a vcan0 frame takes well under 1 ms)."""
+IN_PROCESS = ("walknet-sim", "virtual")
+"""Interfaces that deliver a send before it returns: no ledger needed."""
+
+
+class Ledger:
+    """Frames sent through the LockstepBuses of one channel in this process."""
+
+    def __init__(self) -> None:
+        self.sent = 0
+        self.buses = 0
+
+
+_ledgers: dict[str, Ledger] = {}
+_lock = threading.Lock()
+
+
+class LockstepBus:
+    """One node's Bus on a kernel interface, with drain() that waits for the other nodes' frames."""
+
+    def __init__(self, bus: can.BusABC, channel: str, wait_s: float = DEFAULT_WAIT_S):
+        self.bus = bus
+        self.channel = str(channel)
+        self.wait_s = wait_s
+        self.own = 0       # frames this bus sent
+        self.received = 0  # frames this bus received
+        self.late = 0      # frames of others that had not arrived when the wait ended
+        with _lock:
+            self.ledger = _ledgers.setdefault(self.channel, Ledger())
+            self.ledger.buses += 1
+        self._open = True
+
+    def send(self, msg: can.Message, timeout: Optional[float] = None) -> None:
+        self.bus.send(msg, timeout)
+        self.own += 1
+        self.ledger.sent += 1
+
+    def missing(self) -> int:
+        """Frames of the other buses not received (nor written off) yet."""
+        return self.ledger.sent - self.own - self.received - self.late
+
+    def drain(self) -> list[can.Message]:
+        out = []
+        while (msg := self.bus.recv(timeout=0)) is not None:
+            out.append(msg)
+        self.received += len(out)
+        if self.missing() > 0:
+            deadline = time.monotonic() + self.wait_s
+            while self.missing() > 0:
+                left = deadline - time.monotonic()
+                msg = self.bus.recv(timeout=left) if left > 0 else None
+                if msg is None:
+                    self.late += self.missing()
+                    break
+                out.append(msg)
+                self.received += 1
+        return out
+
+    def recv(self, timeout: Optional[float] = None) -> Optional[can.Message]:
+        msg = self.bus.recv(timeout)
+        if msg is not None:
+            self.received += 1
+        return msg
+
+    def shutdown(self) -> None:
+        if self._open:
+            self._open = False
+            with _lock:
+                self.ledger.buses -= 1
+                if self.ledger.buses == 0 and _ledgers.get(self.channel) is self.ledger:
+                    del _ledgers[self.channel]
+            self.bus.shutdown()
+
+    def __getattr__(self, name: str) -> Any:  # channel_info, state, filters ... of the real bus
+        return getattr(self.bus, name)
+
+
+def wrap(bus: can.BusABC, interface: str, channel: str, wait_s: float = DEFAULT_WAIT_S):
+    """The Bus itself for an in-process interface, else a LockstepBus around it."""
+    if interface in IN_PROCESS:
+        return bus
+    return LockstepBus(bus, channel, wait_s)
+
+
+def late_frames(buses) -> int:
+    """Sum of `late` over buses (0 for the in-process ones)."""
+    return sum(getattr(b, "late", 0) for b in buses)

@@ -1,0 +1,222 @@
+"""What the SocketCAN VM wrote, asserted on the host (docs/socketcan.md).
+
+Not collected by the default `pytest tests` (the name does not start with test_): `make
+test-socketcan` boots the VM (tools/socketcan_vm/run_vm.sh) and then runs this file by path,
+with SOCKETCAN_RESULTS naming the results folder. Without results every test fails: this file
+is only run after the VM, and a missing result is a broken VM run, never a reason to skip.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+
+from walknet_sim import paths, protocol
+from walknet_sim.bus import LegNetwork
+from walknet_sim.firmware import LEGS, Firmware
+from walknet_sim.sniff import format_frame
+
+RESULTS = Path(os.environ.get("SOCKETCAN_RESULTS", paths.BUILD / "socketcan" / "vm"))
+NODE_LINE = re.compile(r"walknet-leg-node (\w+): (\d+) ticks, rx ok (\d+), filtered (\d+), "
+                       r"drops (\d+)/(\d+)/(\d+)/(\d+)/(\d+), tx errors (\d+), overruns (\d+), "
+                       r"stale events (\d+)")
+DROP_NAMES = ("dlc", "unknown_id", "range", "alive", "own_id")  # wn_drop_reason_t order
+
+
+def load(name: str) -> dict:
+    p = RESULTS / name
+    if not p.exists():
+        pytest.fail(f"{p} missing: the VM did not run this check (see {RESULTS}/guest.log)")
+    return json.loads(p.read_text())
+
+
+def node_counters(line: str) -> dict:
+    m = NODE_LINE.fullmatch(line)
+    assert m, f"unexpected leg node output: {line!r}"
+    v = [int(x) for x in m.groups()[1:]]
+    return {"leg": m.group(1), "ticks": v[0], "rx_ok": v[1], "filtered": v[2],
+            "drops": dict(zip(DROP_NAMES, v[3:8])), "tx_errors": v[8], "overruns": v[9], "stale_events": v[10]}
+
+
+@pytest.fixture(scope="module")
+def db():
+    return protocol.load_dbc()
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return load("walk.json")
+
+
+@pytest.fixture(scope="module")
+def frames():
+    p = RESULTS / "candump.log"
+    if not p.exists():
+        pytest.fail(f"{p} missing: check 1 did not run")
+    out = list(can.LogReader(str(p)))
+    assert out, "candump.log is empty"
+    return out
+
+
+def swing_series(frames, db, leg):
+    fid = protocol.leg_state_id(leg)
+    return [db.decode_message(fid, m.data)["SWING"] for m in frames if m.arbitration_id == fid]
+
+
+def onsets(swing) -> int:
+    return sum(1 for a, b in zip(swing, swing[1:]) if not a and b)
+
+
+# --- the run itself -------------------------------------------------------------------------
+
+def test_vm_reported_success():
+    assert (RESULTS / "status").read_text().strip() == "ok"
+    host = load("host.json")
+    assert host["accel"] in ("kvm", "tcg") and host["kernel"].startswith("vmlinuz-6.1.0-")
+    vcan = (RESULTS / "vcan0.txt").read_text()
+    assert "vcan0" in vcan and "vcan" in vcan.split("vcan0", 1)[1]  # `ip -d link`: a vcan device
+
+
+# --- check 1: six leg nodes and a body node on vcan0 ----------------------------------------
+
+def test_every_frame_decodes_within_its_signal_ranges(frames, db):
+    senders = set()
+    for m in frames:
+        assert not m.is_extended_id and not m.is_remote_frame and not m.is_error_frame, m
+        msg = db.get_message_by_frame_id(m.arbitration_id)  # KeyError: a frame the DBC lacks
+        assert m.dlc == msg.length, f"{msg.name}: DLC {m.dlc}, DBC {msg.length}"
+        values = msg.decode(bytes(m.data), decode_choices=False, scaling=True)
+        for sig in msg.signals:
+            v = values[sig.name]
+            lo = sig.minimum if sig.minimum is not None else -np.inf
+            hi = sig.maximum if sig.maximum is not None else np.inf
+            assert lo - 1e-9 <= v <= hi + 1e-9, f"{msg.name}.{sig.name} = {v} outside [{lo}, {hi}]"
+        senders.add(protocol.node_of_id(m.arbitration_id))
+    assert senders == set(range(1, 8))  # six legs and the body
+
+
+def test_every_leg_state_of_every_tick_at_its_cycle_time(frames, db, walk):
+    cycle_ms = db.get_message_by_name("LEG_STATE_L1").cycle_time
+    for leg in LEGS:
+        fid = protocol.leg_state_id(leg)
+        mine = [m for m in frames if m.arbitration_id == fid]
+        assert len(mine) == walk["ticks"], f"{leg}: {len(mine)} LEG_STATE frames for {walk['ticks']} ticks"
+        alive = [db.decode_message(fid, m.data)["ALIVE"] for m in mine]
+        assert all((b - a) % 16 == 1 for a, b in zip(alive, alive[1:])), f"{leg}: a LEG_STATE was lost"
+        dt_ms = np.diff([m.timestamp for m in mine]) * 1000.0
+        # The nodes sleep to absolute 10 ms deadlines, so a tick delayed by the emulated
+        # machine is followed by a quick one: the median is the cycle, within a quarter of it.
+        med = float(np.median(dt_ms))
+        assert abs(med - cycle_ms) <= cycle_ms / 4, f"{leg}: median LEG_STATE interval {med:.2f} ms"
+
+
+def test_every_node_reports_zero_drops(frames, db, walk):
+    for leg in LEGS:
+        r = walk["nodes"][leg]
+        assert r["rc"] == 0 and r["stderr"] == "", r
+        c = node_counters(r["stdout"])
+        assert c["leg"] == leg and c["ticks"] == walk["ticks"]
+        assert c["drops"] == dict.fromkeys(DROP_NAMES, 0), f"{leg}: {c['drops']}"
+        assert c["tx_errors"] == 0
+        assert c["filtered"] == 0  # the kernel's filter kept the other legs' HEARTBEAT/DIAGNOSTICS away
+        assert c["rx_ok"] > 0
+    # and what the nodes said on the bus about themselves (DIAGNOSTICS every second)
+    seen = set()
+    for m in frames:
+        name = db.get_message_by_frame_id(m.arbitration_id).name
+        if name.startswith("DIAGNOSTICS_"):
+            sig = db.decode_message(m.arbitration_id, m.data)
+            assert all(sig[f"DROP_{k.upper()}"] == 0 for k in DROP_NAMES), (name, sig)
+            assert sig["TX_ERRORS"] == 0, (name, sig)
+            seen.add(name)
+    assert seen == {f"DIAGNOSTICS_{leg}" for leg in LEGS}
+
+
+def ideal_servo_steps(ticks: int, speed: float) -> dict[str, int]:
+    """What the speed predicts: the same six firmware nodes in lockstep on the simulator's
+    bus with the same ideal-servo sensors as walknet-leg-node, for the same number of ticks."""
+    fw = Firmware()
+    q = {leg: list(fw.config(leg)["geometry"]["q_rest"]) for leg in LEGS}
+    gc = dict.fromkeys(LEGS, True)
+    swing = {leg: [] for leg in LEGS}
+    with LegNetwork(fw, interface="walknet-sim", channel="socketcan-reference") as net:
+        for k in range(ticks):
+            targets = net.tick(10 * k, {leg: (q[leg], gc[leg]) for leg in LEGS}, walk=True, speed=speed)
+            for leg in LEGS:
+                s = net.nodes[leg].node.own_state()["swing"]
+                swing[leg].append(s)
+                q[leg], gc[leg] = targets[leg], not s
+    return {leg: onsets(swing[leg]) for leg in LEGS}
+
+
+def test_the_legs_walk_as_the_speed_predicts(frames, db, walk):
+    predicted = ideal_servo_steps(walk["ticks"], walk["speed_mps"])
+    for leg in LEGS:
+        swing = swing_series(frames, db, leg)
+        n = onsets(swing)
+        assert n >= 2, f"{leg}: SWING never toggled twice ({n} onsets)"
+        # the nodes start a few ms apart and hear BODY_COMMAND at their own phase: one step slack
+        assert abs(n - predicted[leg]) <= 1, f"{leg}: {n} steps on vcan0, {predicted[leg]} in lockstep"
+    states = {}
+    for m in frames:
+        name = db.get_message_by_frame_id(m.arbitration_id).name
+        if name.startswith("HEARTBEAT_"):
+            states[name] = db.decode_message(m.arbitration_id, m.data, decode_choices=False)["STATE"]
+    assert states == {f"HEARTBEAT_{leg}": 2 for leg in LEGS}  # the last heartbeat of each: walking
+
+
+# --- check 2: CAN_RAW_FILTER from the acceptance list ---------------------------------------
+
+def test_kernel_filter_keeps_unneeded_frames_from_the_node():
+    r = load("filter.json")
+    f, u = r["filtered_run"], r["unfiltered_run"]
+    assert f["sent"] == u["sent"] and all(v > 0 for v in f["sent"].values())
+    fc, uc = node_counters(f["node"]["stdout"]), node_counters(u["node"]["stdout"])
+    # control: without the filter the node gets every frame and sorts them out itself
+    assert uc["filtered"] == u["sent"]["unneeded_dbc"]
+    assert uc["drops"]["unknown_id"] == u["sent"]["foreign"]
+    # with the kernel filter none of them reaches it, and every needed frame still does
+    assert fc["filtered"] == 0 and fc["drops"] == dict.fromkeys(DROP_NAMES, 0)
+    assert fc["rx_ok"] == f["sent"]["needed"] == uc["rx_ok"]
+
+
+# --- check 3: walknet-sim run on the kernel bus vs the lockstep bus -------------------------
+
+def test_simulator_on_vcan_logs_what_the_lockstep_bus_logs():
+    runs = {k: RESULTS / f"sim_{k}" for k in ("socketcan", "lockstep")}
+    summaries = {k: json.loads((d / "summary.json").read_text()) for k, d in runs.items()}
+    for k, s in summaries.items():
+        assert s["error"] is None, (k, s["error"])
+        assert s["sim_time_s"] >= 1.0 and s["frames_on_bus"] > 0
+    assert json.loads((runs["socketcan"] / "scenario.json").read_text())["bus"] == \
+        {"interface": "socketcan", "channel": "vcan1"}
+    assert summaries["socketcan"]["bus_late_frames"] == 0
+    a = (runs["socketcan"] / "can.log").read_bytes()
+    b = (runs["lockstep"] / "can.log").read_bytes()
+    if a != b:
+        la, lb = a.decode().splitlines(), b.decode().splitlines()
+        first = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
+        pytest.fail(f"can.log differs at line {first + 1} ({len(la)} vs {len(lb)} lines): "
+                    f"{la[first:first + 1]} vs {lb[first:first + 1]}")
+    # the same frames give the same walk: every gait measure agrees
+    skip = {"wall_time_s", "real_time_factor"}
+    for key in summaries["lockstep"]:
+        if key not in skip:
+            assert summaries["socketcan"].get(key) == summaries["lockstep"][key], key
+
+
+# --- check 4: walknet-sim sniff on the live traffic of check 1 -----------------------------
+
+def test_sniff_decoded_the_live_traffic(frames, db):
+    lines = (RESULTS / "sniff.txt").read_text().splitlines()
+    assert (RESULTS / "sniff.err").read_text().strip().endswith(f"{len(frames)} frames, 0 not decodable")
+    assert len(lines) == len(frames)
+    for line, m in zip(lines, frames):  # the same frames in the same order, decoded as the DBC says
+        expect, ok = format_frame(db, m)
+        assert ok
+        assert line.split(") ", 1)[1] == expect.split(") ", 1)[1]

@@ -1,0 +1,62 @@
+"""What the guest-side checks share (run inside the SocketCAN VM, docs/socketcan.md)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import can
+
+from walknet_sim import paths
+
+RESULTS = Path(os.environ.get("RESULTS", "/tmp/results"))
+IFACE = os.environ.get("WALKNET_CAN_IFACE", "vcan0")
+LEG_NODE = paths.BUILD / "socketcan" / "walknet-leg-node"
+VENV_BIN = paths.ROOT / ".venv" / "bin"
+
+
+def receivers(iface: str = IFACE, table: str = "rcvlist_all") -> int:
+    """Receivers registered on iface in a kernel receive list (/proc/net/can/rcvlist_all:
+    sockets that take every frame; rcvlist_sff: single-id filters), one line each,
+    "   vcan0     000    00000000  <function>  <userdata>  <matches>  raw": how a check knows
+    that its listeners are up."""
+    def hex_(x: str) -> bool:
+        return all(c in "0123456789abcdefABCDEF" for c in x)
+
+    n = 0
+    for line in Path(f"/proc/net/can/{table}").read_text().splitlines():
+        f = line.split()
+        if len(f) >= 3 and f[0] == iface and hex_(f[1]) and len(f[2]) == 8 and hex_(f[2]):
+            n += 1
+    return n
+
+
+def wait_receivers(count: int, timeout_s: float = 120.0, iface: str = IFACE) -> float:
+    t0 = time.monotonic()
+    while receivers(iface) < count:
+        if time.monotonic() - t0 > timeout_s:
+            raise SystemExit(f"only {receivers(iface)} of {count} listeners on {iface} after {timeout_s} s")
+        time.sleep(0.05)
+    return time.monotonic() - t0
+
+
+def leg_node(leg: str, ticks: int, *extra: str, iface: str = IFACE) -> subprocess.Popen:
+    # Plain SCHED_OTHER: under SCHED_FIFO six busy nodes starve ksoftirqd, which delivers
+    # vcan's frames, and the kernel's backlog drops them (measured: ALIVE jumps in every node).
+    return subprocess.Popen([str(LEG_NODE), iface, leg, str(ticks), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(p: subprocess.Popen, timeout_s: float = 60.0) -> dict:
+    out, err = p.communicate(timeout=timeout_s)
+    return {"rc": p.returncode, "stdout": out.strip(), "stderr": err.strip()}
+
+
+def open_bus() -> can.BusABC:
+    return can.Bus(interface="socketcan", channel=IFACE)
+
+
+def write(name: str, data: dict) -> None:
+    (RESULTS / name).write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
