@@ -118,3 +118,14 @@ def test_quick_run_writes_the_outputs(tmp_path):
     table = (tmp_path / "table.md").read_text()
     assert "**0.25**" in table and "180" in table and "4.2" in table
     assert res["training"]["readings"][0]["excitatory"]["share_reaching_goal"] == 1.0
+
+
+def test_self_excitation_holds_a_wrong_state_and_cross_inhibition_ends_it():
+    # The mechanism behind the excitatory net's low threshold: with threshold units, a flip
+    # leaves both motor units on (or off), the leg stops, and self-excitation keeps it so.
+    r = replace(THRESHOLD, ticks=400)
+    clean = {k: osc.stalled_share(k, r, 0.0, 4) for k in osc.KINDS}
+    assert clean["excitatory"] == 0.0 and clean["mixed"] == 0.0 and clean["inhibitory"] > 0.0
+    noisy = {k: osc.stalled_share(k, r, osc.TRAP_AMP, 30) for k in osc.KINDS}
+    assert noisy["excitatory"] > 5 * noisy["mixed"]
+    assert noisy["excitatory"] > 2 * clean["inhibitory"]   # the half centre's own both-off iteration
