@@ -11,7 +11,11 @@
 
 #include <stdint.h>
 
+/* A host test may define WN_REG itself to put the registers into a model
+ * (tests/firmware/test_board_bxcan.c); the board build never does. */
+#ifndef WN_REG
 #define WN_REG(addr) (*(volatile uint32_t *)(uintptr_t)(addr))
+#endif
 
 /* ---- Memory map (RM0008 3.3 Table 3, 3.3.3 Table 5 medium-density flash) ---- */
 #define FLASH_BASE_ADDR 0x08000000u
