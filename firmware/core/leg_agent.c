@@ -20,6 +20,13 @@
  * (ground_search below stance level, GROUND_MISSED_TOL) without finding ground ends its
  * return stroke too, so that a leg over a hole or beside an obstacle does not hang in the
  * air for ever: the power stroke then carries it back to try again from its next swing.
+ * A return stroke whose foot has not left the ground after BLOCKED_SWING_MS is blocked
+ * (a leg folded to its joint limit on top of an obstacle, where the body is too low; a
+ * leg held by hand): it ends where it is and the leg takes up its power stroke, so that it
+ * supports the body instead of hanging on in a return stroke that cannot end. That power
+ * stroke starts no new return stroke before the foot has moved BLOCKED_BACK back from
+ * where it gave up (even if it is behind its PEP), so that a leg that stays blocked does
+ * not flap between the two states. Both are additions to the paper (docs/firmware.md).
  * Units: m, rad, m/s, ms; Q16.
  */
 #include "walknet/agent.h"
@@ -28,6 +35,10 @@
 
 /* How close to the bottom of its search a lowering foot counts as "no ground here", m. */
 #define GROUND_MISSED_TOL WN_Q16_MILLI(3)
+/* A blocked return stroke (see above): about one normal swing on the ground, ms, and the
+ * power stroke travel before the next try, m. */
+#define BLOCKED_SWING_MS 300u
+#define BLOCKED_BACK WN_Q16_MILLI(10)
 
 void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg)
 {
@@ -63,7 +74,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
     const int gc = sensors->ground_contact ? 1 : 0;
     const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
-    int swing, swing_now, pep_reached, aep_reached, ground_missed, transition, reanchor, i;
+    int swing, swing_now, pep_reached, aep_reached, ground_missed, blocked, transition, reanchor, i;
     wn_ms_t since;
     wn_vec2_t target;
 
@@ -79,13 +90,16 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     if (swing && !gc) {
         a->left_ground = 1;
     }
-    pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x;
+    pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
+                  (!a->after_block || foot.x <= wn_sub(a->block_x, BLOCKED_BACK));
     ground_missed = a->move.lowering && !gc &&
                     foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
                                                    cfg->movement.ground_search)),
                                      GROUND_MISSED_TOL);
+    blocked = swing && gc && !a->left_ground &&
+              (wn_ms_t)(now - a->liftoff_ms) >= BLOCKED_SWING_MS;
     aep_reached = swing &&
-                  (ground_missed ||
+                  (ground_missed || blocked ||
                    (gc && a->left_ground && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
                   (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
     wn_state_net_step(&a->net, pep_reached, aep_reached);
@@ -98,6 +112,8 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
         } else {
             a->touchdown_ms = now;
             a->steps++;
+            a->after_block = (uint8_t)blocked;
+            a->block_x = foot.x;
         }
     }
 

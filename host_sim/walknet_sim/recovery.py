@@ -19,8 +19,9 @@ Definitions (docs/experiments.md repeats them):
 - A hanging leg: a return stroke with ground contact (the foot is down but the leg still
   swings). hanging_swing_s is the longest such stretch of any leg.
 - Recovery from a perturbation (a held leg, Fig 7a): the reference is the held leg's
-  contralateral phase (phase of its lift-offs in its contralateral neighbour's cycle) over
-  its steps before the hold (at least 2, else the run's last third); coordination is back at
+  contralateral phase (phase of its lift-offs in its contralateral neighbour's cycle),
+  circular mean over its last PRE_STEPS (4) steps before the hold (at least 2, else over
+  the run's last third); coordination is back at
   the first lift-off of the held leg after the release from which every later step has that
   phase within PHASE_TOLERANCE cycles and no neighbour overlap starts (at least 2 such steps
   seen). recovery_steps counts the held leg's lift-offs after the release up to and including
@@ -40,6 +41,7 @@ from .recorder import LEGS
 OVERLAP_TOLERANCE_S = 0.03
 PHASE_TOLERANCE = 0.1
 MARGIN_STEPS = 3
+PRE_STEPS = 4
 NEIGHBOUR_PAIRS = (("L1", "L2"), ("L2", "L3"), ("R1", "R2"), ("R2", "R3"),
                    ("L1", "R1"), ("L2", "R2"), ("L3", "R3"))
 IDX = {leg: i for i, leg in enumerate(LEGS)}
@@ -112,7 +114,7 @@ def recovery_steps(series: GaitSeries, leg: str, t_hold: float, t_release: float
     k = np.searchsorted(tr, to, side="right") - 1
     inside = (k >= 0) & (k + 1 < tr.size)
     times = to[inside]
-    pre = phases[times < t_hold]
+    pre = phases[times < t_hold][-PRE_STEPS:]  # the walk just before the hold, not the start
     if pre.size >= 2:
         ref, _ = circular_mean(pre)
         source = "before the hold"

@@ -155,10 +155,12 @@ static void test_walk_off_finishes_swing_then_stands(void **state)
     assert_int_equal(o.own.ms_since_touchdown, WN_MS_SINCE_TOUCHDOWN_MAX);
 }
 
-/* A leg held on the ground (its servos do not follow: Fig 7a's interrupted leg) keeps its
- * return stroke for as long as it is held: the ground contact it never lost is not a
- * touchdown. Released, it swings and touches down as usual. */
-static void test_held_leg_keeps_trying_to_swing(void **state)
+/* A leg held on the ground as it starts its return stroke (its servos do not follow:
+ * Fig 7a's interrupted leg) does not take the contact it never lost for a touchdown; after
+ * BLOCKED_SWING_MS (300 ms) it gives the return stroke up and stands (supporting the body
+ * instead of hanging in a swing it cannot make), and it does not flap back into a return
+ * stroke while it is held. Released, it walks on. */
+static void test_held_leg_gives_up_its_swing_and_stands(void **state)
 {
     leg_t l;
     wn_q16_t held[WN_JOINTS];
@@ -174,20 +176,60 @@ static void test_held_leg_keeps_trying_to_swing(void **state)
         }
     }
     assert_int_equal(o.own.swing, 1);
-    for (k = 0; k < 60; k++) { /* 0.6 s held: the joints stay, the foot stays on the ground */
+    for (k = 1; k <= 80; k++) { /* 0.8 s held: the joints stay, the foot stays on the ground */
         memcpy(l.q, held, sizeof(held));
         o = leg_tick(&l, 1, 120);
         assert_int_equal(o.own.ground_contact, 1);
-        assert_int_equal(o.own.swing, 1);
+        assert_int_equal(o.own.swing, k < 30 ? 1 : 0); /* 300 ms of trying, then it stands */
     }
-    last = 1;
-    for (k = 0; k < 150; k++) { /* released */
+    last = 0;
+    for (k = 0; k < 200; k++) { /* released */
         o = leg_tick(&l, 1, 120);
         touchdowns += last && !o.own.swing;
         last = o.own.swing;
     }
     assert_true(touchdowns >= 1);
     assert_true(o.own.foot_x > MM(-45)); /* walking on: not stuck behind its PEP */
+}
+
+/* A leg whose foot cannot leave the ground but slides forward along it (folded to its
+ * limit on top of an obstacle) does not hang in its return stroke either: once the stroke
+ * has lasted BLOCKED_SWING_MS (300 ms) with contact throughout, it ends and the leg takes
+ * up its power stroke where it is. */
+static void test_blocked_sliding_return_stroke_ends(void **state)
+{
+    leg_t l;
+    wn_mmc_t m;
+    wn_vec2_t f;
+    wn_q16_t slid[WN_JOINTS];
+    int k, swing_ticks = -1;
+    wn_agent_output_t o;
+    (void)state;
+    leg_start(&l, WN_LEG_R2, -35, -110);
+    for (k = 0; k < 200; k++) {
+        o = leg_tick(&l, 1, 120);
+        if (o.own.swing) {
+            break;
+        }
+    }
+    assert_int_equal(o.own.swing, 1);
+    wn_mmc_init(&m, &l.a.cfg.geometry, l.q);
+    for (k = 1; k < 100; k++) {
+        /* the foot follows the target forward but stays on the ground */
+        f = wn_dk_foot(&l.a.cfg.geometry, l.q);
+        f.z = -l.a.cfg.movement.stance_height;
+        f.x = wn_add(f.x, MM(1)); /* 1 mm per tick: 0.1 m/s forward */
+        (void)wn_mmc_inverse(&m, &l.a.cfg.geometry, f, 200, 1, slid);
+        memcpy(l.q, slid, sizeof(l.q)); /* the plant: the sliding foot, not the target */
+        o = leg_tick(&l, 1, 120);
+        assert_int_equal(o.own.ground_contact, 1);
+        if (!o.own.swing) {
+            swing_ticks = k;
+            break;
+        }
+    }
+    assert_true(swing_ticks >= 30); /* not before 300 ms */
+    assert_true(swing_ticks <= 31); /* and then at once */
 }
 
 static void test_config_matches_float_model(void **state)
@@ -317,7 +359,8 @@ int main(void)
         cmocka_unit_test(test_oscillates_between_aep_and_pep),
         cmocka_unit_test(test_starts_from_sensors),
         cmocka_unit_test(test_walk_off_finishes_swing_then_stands),
-        cmocka_unit_test(test_held_leg_keeps_trying_to_swing),
+        cmocka_unit_test(test_held_leg_gives_up_its_swing_and_stands),
+        cmocka_unit_test(test_blocked_sliding_return_stroke_ends),
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
     };

@@ -31,6 +31,8 @@ typedef struct {
     uint32_t steps;              /* completed return strokes */
     wn_ms_t liftoff_ms;          /* time of the last start of the return stroke */
     uint8_t left_ground;         /* the foot has been off the ground in this return stroke */
+    uint8_t after_block;         /* this power stroke began by giving up a blocked return stroke */
+    wn_q16_t block_x;            /* foot x where it was given up, m */
     wn_q16_t joint_target[WN_JOINTS]; /* last joint targets, rad */
 } wn_agent_t;
 

@@ -16,6 +16,8 @@ from . import state_net as _sn
 
 MS_SINCE_TOUCHDOWN_MAX = 0xFFFF
 GROUND_MISSED_TOL = 0.003  # m, GROUND_MISSED_TOL of leg_agent.c
+BLOCKED_SWING_MS = 300     # ms, BLOCKED_SWING_MS of leg_agent.c (a blocked return stroke)
+BLOCKED_BACK = 0.010       # m, BLOCKED_BACK of leg_agent.c
 
 # Which state net: wn_state_net_kind_t order.
 _KIND = {0: "excitatory", 1: "inhibitory", 2: "mixed"}
@@ -97,6 +99,8 @@ class Agent:
         self.touchdown_ms = 0
         self.liftoff_ms = 0
         self.left_ground = 0
+        self.after_block = False
+        self.block_x = 0.0
         self.steps = 0
 
     def step(self, now, joint_angle, ground_contact, walk, speed, nb):
@@ -122,11 +126,15 @@ class Agent:
         swing = self.net.in_return_stroke()
         if swing and not gc:
             self.left_ground = 1  # a touchdown needs a foot that was off the ground
-        pep_reached = (not swing) and walk and foot[0] <= pep_x
+        # after a blocked return stroke, the next starts only once the foot has moved back
+        pep_reached = ((not swing) and walk and foot[0] <= pep_x and
+                       (not self.after_block or foot[0] <= self.block_x - BLOCKED_BACK))
         # a foot lowered to the end of its search without ground ends the return stroke
         ground_missed = (self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
-        aep_reached = (swing and (ground_missed or
+        # a return stroke whose foot never left the ground ends after BLOCKED_SWING_MS
+        blocked = swing and gc and not self.left_ground and now - self.liftoff_ms >= BLOCKED_SWING_MS
+        aep_reached = (swing and (ground_missed or blocked or
                                   (gc and self.left_ground and (self.move.lowering or foot[0] >= aep_x)))
                        and now - self.liftoff_ms >= p["min_swing_ms"])
         self.net.step(bool(pep_reached), bool(aep_reached))
@@ -139,6 +147,8 @@ class Agent:
             else:
                 self.touchdown_ms = now
                 self.steps += 1
+                self.after_block = bool(blocked)
+                self.block_x = foot[0]
         # a return stroke whose foot is still on the ground stays anchored to the foot
         reanchor = transition or (swing_now and not self.left_ground)
         target = self.move.step(p, foot, swing_now, reanchor, self.net.rs01(),
