@@ -33,6 +33,10 @@ LINT_FLAGS_core      := -DWN_CORE_BUILD
 LINT_FLAGS_socketcan := -D_DEFAULT_SOURCE
 # The QEMU port is Cortex-M code (inline asm, newlib): analysed for its real target.
 LINT_FLAGS_qemu      := --target=arm-none-eabi -mcpu=cortex-m3 -mthumb -isystem /usr/lib/arm-none-eabi/include
+# The board port, for when it leaves LINT_EXCLUDE_PORTS: Cortex-M3 too. It will also need
+# its own .clang-tidy like firmware/port/qemu/'s (memory-mapped registers are integer ->
+# pointer casts) and a comparePointers line for its crt0 in firmware/lint/cppcheck.supp.
+LINT_FLAGS_stm32f103 := $(LINT_FLAGS_qemu)
 # firmware/core/x.c -> core, firmware/node/x.c -> node, firmware/port/<p>/x.c -> <p>
 lint_unit = $(if $(filter firmware/port/%,$(1)),$(word 3,$(subst /, ,$(1))),$(word 2,$(subst /, ,$(1))))
 lint_flags = $(LINT_INC) -I$(dir $(1)) $(LINT_FLAGS_$(call lint_unit,$(1)))
