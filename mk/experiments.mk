@@ -14,3 +14,10 @@ experiments: setup host
 
 experiments-quick: setup host
 	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick --out out/experiments $(EXP_ARGS)
+
+# The sweep engine's cost (docs/sweeps.md): 1 vs 2 workers, and Dask.
+.PHONY: bench-sweep
+bench: bench-sweep
+bench-sweep: setup host
+	@mkdir -p $(BUILD)/bench
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/bench_sweep.py $(BUILD)/bench/sweep.json
