@@ -1,0 +1,181 @@
+"""Six emulated leg boards on the simulated bus: the second firmware backend.
+
+BoardNetwork has the interface of bus.LegNetwork (tick_q16, nodes[leg].out as
+wn_host_out_t words, nodes[leg].node.counters(), sniffer, close), so simulation.py drives
+it as it drives the host library. One control tick at sim time t (ms):
+  1. each board's inputs are set from the plant at t: ADC1 IN0..IN2 = the counts its
+     potentiometers give (config page calibration, inverted), PB12 low while the foot
+     touches; they are held for the tick (the plant is sampled at the control rate);
+  2. the boards run ms by ms, t+1 .. t+10 of their own SysTick clock, the wire runs between
+     the ms (canwire.py): frames arbitrate, reach the other cells' filters and FIFOs;
+     in the last ms each board runs its control tick (D1's main.c: the tick is every 10th
+     ms, so a board's clock is the sim clock + 10 ms);
+  3. the body node's BODY_COMMAND (python-can, bus.BodyNode) enters the arbitration of
+     that last ms; every completed frame goes to the python-can channel, stamped with the
+     sim time of the tick that sent it, where the Sniffer writes can.log;
+  4. the output record: joint targets = the angle each servo turns to for its TIM4 pulse
+     (no pulses = the servo is limp: the harness holds the measured angle); swing, contact,
+     foot x/z and PEP from the board's own LEG_STATE frame (what it tells the bus); AEP is
+     not on the bus: 0.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable, Optional, Sequence
+
+import can
+
+from .. import paths
+from ..bus import BodyNode, Sniffer, open_bus
+from ..firmware import LEGS, Firmware
+from .bxcan import Frame
+from .canwire import Wire
+from .config_page import ConfigPage
+from .stm32 import Board, load_elf_segments
+
+BOARD_DIR_NAME = "stm32f103"
+CONFIG_ADDR = 0x0801FC00
+SWITCH_PORT, SWITCH_PIN = "B", 12
+LEG_STATE_FN = 0x2
+
+
+def board_dir() -> Path:
+    return paths.BUILD / BOARD_DIR_NAME
+
+
+def image_files(leg: str, build_dir: Optional[Path] = None) -> tuple[Path, Path]:
+    d = Path(build_dir or board_dir())
+    elf, cfg = d / "walknet-leg.elf", d / f"config-{leg}.bin"
+    for p in (elf, cfg):
+        if not p.exists():
+            raise FileNotFoundError(f"{p} missing: run `make BUILD={paths.BUILD} board leg-config`")
+    return elf, cfg
+
+
+class BoardLeg:
+    """One emulated board with its config page, as the harness sees it."""
+
+    def __init__(self, leg: str, fw: Firmware, wire: Wire, build_dir: Optional[Path] = None,
+                 image: Optional[list] = None, config: Optional[bytes] = None):
+        elf, cfg_path = image_files(leg, build_dir) if image is None or config is None else (None, None)
+        segs = image if image is not None else load_elf_segments(elf)
+        page = config if config is not None else cfg_path.read_bytes()
+        self.leg, self.name = leg, leg
+        self.fw = fw
+        self.page = ConfigPage(page)
+        uid = bytes([0x57, 0x4E, LEGS.index(leg)]) + bytes(9)
+        self.board = Board([*segs, (CONFIG_ADDR, page)], uid=uid, name=leg)
+        wire.attach(leg, self.board.can)
+        self.out_fields = fw.out_fields
+        self.out = [0] * fw.out_words
+        self._of = fw.out_fields
+        self._own_leg_state = 0x20 | (LEGS.index(leg) + 1)
+        self._last_leg_state: Optional[bytes] = None
+        self._q16 = [0, 0, 0]
+        self._ffi, self._lib = fw.ffi, fw.lib
+        self._state = fw.ffi.new("wn_leg_state_t *")
+        self._alive = fw.ffi.new("uint8_t *")
+        self.board.run_until(0)  # boot: up to the first SysTick wait
+
+    # -- inputs, outputs --------------------------------------------------------------------------
+    def set_inputs(self, q16: Sequence[int], contact: bool) -> None:
+        self._q16 = list(q16)
+        for j in range(3):
+            self.board.adc.counts[j] = self.page.counts_of(j, q16[j] / 65536.0)
+        self.board.gpio[SWITCH_PORT].drive(SWITCH_PIN, 0 if contact else None)
+
+    def on_frame(self, f: Frame) -> None:
+        if f.can_id == self._own_leg_state and len(f.data) == 8:
+            self._last_leg_state = f.data
+
+    def make_out(self) -> None:
+        o, of = self.out, self._of
+        pulses = self.board.pwm_pulses_us()
+        tsl = of["joint_target"]
+        for j in range(3):
+            q = self.page.angle_of_pulse(j, pulses[j]) if pulses[j] else self._q16[j] / 65536.0
+            o[tsl.start + j] = int(round(q * 65536.0))
+        if self._last_leg_state is not None:
+            if self._lib.wn_can_unpack_leg_state(self._last_leg_state, self._state, self._alive) == 0:
+                s = self._state
+                o[of["swing"].start] = int(s.swing)
+                o[of["ground_contact"].start] = int(s.ground_contact)
+                o[of["foot_x"].start] = int(s.foot_x)
+                o[of["foot_z"].start] = int(s.foot_z)
+                o[of["pep_x"].start] = int(s.pep_x)
+
+    # -- what the board reports (counters of the summary) ----------------------------------------
+    @property
+    def node(self):
+        return self
+
+    def counters(self) -> dict:
+        c = dict(self.board.can.stats)
+        c.update(resets=self.board.resets, tec=self.board.can.tec, rec=self.board.can.rec,
+                 iwdg_kicks=self.board.iwdg.kicks)
+        return c
+
+
+class BoardNetwork:
+    """Six emulated boards, the body node and a sniffer (the interface of bus.LegNetwork)."""
+
+    def __init__(self, fw: Optional[Firmware] = None, interface: str = "walknet-sim",
+                 channel: str = "walknet", log_path: Optional[Path] = None, legs: Iterable[str] = LEGS,
+                 log_channel: Optional[str] = None, keep_frames: bool = True,
+                 build_dir: Optional[Path] = None, **bus_kwargs):
+        self.fw = fw or Firmware()
+        self.wire = Wire(on_frame=self._on_wire_frame)
+        self.sniffer = Sniffer(interface, channel, log_path, log_channel, keep=keep_frames, **bus_kwargs)
+        self.gateway = open_bus(interface, channel, **bus_kwargs)   # the wire's face on python-can
+        self.body = BodyNode(open_bus(interface, channel, **bus_kwargs))
+        self.outside = self.wire.external("python-can")
+        self.nodes = {leg: BoardLeg(leg, self.fw, self.wire, build_dir) for leg in legs}
+        self._in_order = [self.nodes[leg] for leg in LEGS if leg in self.nodes]
+        self.ms = 0            # board clock: sim time + 10 ms (module docstring)
+        self.silenced: set[str] = set()
+
+    def _on_wire_frame(self, f: Frame, sender: str, t0_bits: int) -> None:
+        start_ms = t0_bits // 500
+        stamp_ms = max(0, (start_ms - 10) // 10 * 10)   # the sim tick that sent it
+        for nb in self._in_order:
+            if nb.name == sender:
+                nb.on_frame(f)
+        if sender != "python-can":
+            msg = can.Message(arbitration_id=f.can_id, data=f.data, is_extended_id=f.extended,
+                              is_remote_frame=f.rtr, timestamp=stamp_ms / 1000.0)
+            self.gateway.send(msg)  # the body's own frames reach the sniffer as it sends them
+
+    def _take_outside(self) -> None:
+        drain = getattr(self.gateway, "drain", None)
+        msgs = drain() if drain else list(iter(lambda: self.gateway.recv(0), None))
+        for m in msgs:
+            self.outside.queue.append(Frame(m.arbitration_id, bytes(m.data[:m.dlc]), m.is_extended_id,
+                                            m.is_remote_frame))
+
+    def tick_q16(self, now_ms: int, q16: Sequence[Sequence[int]], contact: Sequence[bool],
+                 walk: bool = True, speed: float = 0.0) -> None:
+        for nb, q, c in zip(self._in_order, q16, contact):
+            nb.set_inputs(q, bool(c))
+        last = now_ms + 10
+        for m in range(self.ms + 1, last + 1):
+            for nb in self._in_order:
+                nb.board.run_until(m)
+            if m == last:
+                self.body.maybe_send_command(now_ms, walk, speed)
+                self._take_outside()
+            self.wire.window(m)
+        self.ms = last
+        for nb in self._in_order:
+            nb.make_out()
+        self.sniffer.poll(None)
+
+    def close(self) -> None:
+        self.gateway.shutdown()
+        self.body.bus.shutdown()
+        self.sniffer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

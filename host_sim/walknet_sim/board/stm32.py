@@ -1,0 +1,272 @@
+"""One emulated STM32F103CB: a Cortex-M3 in Unicorn running the board image from its reset
+vector, with the peripheral models of periph.py and bxcan.py behind Unicorn mmio_map.
+
+Memory (RM0008 3.3, Table 3): flash 128 KB at 0x08000000, aliased at 0 (BOOT0 = 0);
+system memory with the flash size and the 96-bit unique id (0x1FFFF7E0, 0x1FFFF7E8);
+SRAM 20 KB; the peripheral pages the port uses. Plain storage (TIM2..4, AFIO/EXTI, FLASH
+interface, PWR, BKP, DBGMCU, the NVIC priority registers) is RAM without hooks; RCC, GPIO
+A/B/C, ADC1, IWDG, CAN1 and the SCS page (SysTick, SCB) go through callbacks. Any other
+access stops the board with the address named (BoardError): nothing is silently unmodelled.
+
+Time: the harness grants time (run_until(ms)); SysTick turns it into COUNTFLAG reads
+(periph.Scs). If the CPU runs the granted time's worth of cycles (72 per us) without
+reading SYST_CSR, the time has passed all the same (a hung loop): the watchdog counts it.
+"""
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+from typing import Callable, Optional
+
+from unicorn import UC_ARCH_ARM, UC_HOOK_MEM_INVALID, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
+from unicorn.arm_const import UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_SP, UC_ARM_REG_XPSR, UC_ARM_REG_R0
+
+from .bxcan import BxCan
+from .periph import Adc, BoardStop, Gpio, Iwdg, Rcc, Scs
+
+FLASH_BASE, FLASH_SIZE = 0x08000000, 128 * 1024
+SRAM_BASE, SRAM_SIZE = 0x20000000, 20 * 1024
+SYSMEM_BASE = 0x1FFFF000
+UID_ADDR, FSIZE_ADDR = 0x1FFFF7E8, 0x1FFFF7E0
+CAN1_BASE = 0x40006400
+TIM4_BASE = 0x40000800
+SYST_CSR = 0xE000E010
+CYCLES_PER_US = 72
+RAM_PAGES = [(0x40000000, 0xC00, "TIM2-4"), (0x40006C00, 0x800, "BKP+PWR"), (0x40010000, 0x800, "AFIO+EXTI"),
+             (0x40022000, 0x400, "FLASH interface"), (0xE000E400, 0x800, "NVIC"), (0xE0042000, 0x400, "DBGMCU")]
+STOP_ADDR = 0xFFFFFFF0  # never executed: the fixed "until" of every emu_start
+
+
+class BoardError(RuntimeError):
+    """The board did something the model refuses (named address, clock, fault)."""
+
+
+def load_elf_segments(path: Path) -> list[tuple[int, bytes]]:
+    """The PT_LOAD segments of an ELF32 little-endian file at their physical addresses,
+    as a probe programs them (what `make flash` writes)."""
+    import struct
+    raw = Path(path).read_bytes()
+    if raw[:4] != b"\x7fELF" or raw[4] != 1 or raw[5] != 1:
+        raise BoardError(f"{path}: not an ELF32 little-endian file")
+    e_phoff, = struct.unpack_from("<I", raw, 28)
+    e_phentsize, e_phnum = struct.unpack_from("<HH", raw, 42)
+    segs = []
+    for i in range(e_phnum):
+        p_type, p_offset, _vaddr, p_paddr, p_filesz, _memsz, _flags, _align = \
+            struct.unpack_from("<IIIIIIII", raw, e_phoff + i * e_phentsize)
+        if p_type == 1 and p_filesz:
+            segs.append((p_paddr, raw[p_offset:p_offset + p_filesz]))
+    return segs
+
+
+class Board:
+    """One leg board. flash_images: (address, bytes) pieces written into flash."""
+
+    def __init__(self, flash_images: list[tuple[int, bytes]], uid: bytes = bytes(range(12)), name: str = "board"):
+        self.name = name
+        self.uc = uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
+        self._flash = ctypes.create_string_buffer(b"\xff" * FLASH_SIZE, FLASH_SIZE)
+        uc.mem_map_ptr(FLASH_BASE, FLASH_SIZE, 5, ctypes.addressof(self._flash))
+        uc.mem_map_ptr(0, FLASH_SIZE, 5, ctypes.addressof(self._flash))   # boot alias
+        for addr, data in flash_images:
+            if not (FLASH_BASE <= addr and addr + len(data) <= FLASH_BASE + FLASH_SIZE):
+                raise BoardError(f"{name}: image piece at 0x{addr:08x} (+{len(data)}) is outside the flash")
+            ctypes.memmove(ctypes.addressof(self._flash) + addr - FLASH_BASE, data, len(data))
+        uc.mem_map(SYSMEM_BASE, 0x1000, 1)
+        uc.mem_write(FSIZE_ADDR, (128).to_bytes(2, "little"))
+        uc.mem_write(UID_ADDR, uid[:12])
+        uc.mem_map(SRAM_BASE, SRAM_SIZE, 7)
+        for base, size, _n in RAM_PAGES:
+            uc.mem_map(base, size, 3)
+        self.rcc, self.adc, self.iwdg, self.scs, self.can = Rcc(), Adc(), Iwdg(), Scs(), BxCan()
+        self.gpio = {p: Gpio(p, b) for p, b in (("A", 0x40010800), ("B", 0x40010C00), ("C", 0x40011000))}
+        for model in (self.rcc, self.adc, self.iwdg, *self.gpio.values()):
+            self._mmio(model.BASE, 0x400, model)
+        self._mmio(CAN1_BASE, 0x400, self.can)
+        for page in (0x000, 0xC00):
+            uc.mmio_map(0xE000E000 + page, 0x400,
+                        lambda uc, off, size, _ud, p=page: self._scs_read(uc, off, size, p), None,
+                        lambda uc, off, size, v, _ud, p=page: self._scs_write(uc, off, size, v, p), None)
+        uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid)
+        uc.ctl_exits_enabled(True)
+        uc.ctl_set_exits([STOP_ADDR])
+        self.ms = 0                # the board's SysTick ms since power-on (model time)
+        self.grant_until = 0
+        self.resets = 0            # watchdog / system resets
+        self.reset_reasons: list[tuple[int, str]] = []
+        self.on_ms: list[Callable[["Board"], None]] = []   # called for each consumed ms
+        self._stop_reason: Optional[str] = None
+        self._idle = False
+        self.instructions = 0      # counted only when count_instructions is set (bench)
+        self.count_instructions = False
+        self.cpu_reset()
+
+    # -- memory-mapped models -----------------------------------------------------------------
+    def _mmio(self, base: int, size: int, model) -> None:
+        def rd(uc, off, size, _ud, m=model):
+            try:
+                v = m.read(off & ~3)
+            except BoardStop as e:
+                return self._stop(str(e)) or 0
+            return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+
+        def wr(uc, off, size, value, _ud, m=model):
+            try:
+                m.write(off & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+            except BoardStop as e:
+                self._stop(str(e))
+        self.uc.mmio_map(base, size, rd, None, wr, None)
+
+    def _scs_read(self, uc, off, size, base):
+        off += base
+        if off & ~3 == 0x10:
+            return self._systick_csr()
+        return (self.scs.read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+
+    def _scs_write(self, uc, off, size, value, base):
+        try:
+            self.scs.write((off + base) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+        except BoardStop as e:
+            self._stop(str(e))
+
+    def _invalid(self, uc, access, address, size, value, _ud):
+        self._stop(f"fault: access to unmodelled address 0x{address:08x} (size {size}, type {access}) "
+                   f"at pc 0x{uc.reg_read(UC_ARM_REG_PC):08x}")
+        return False
+
+    def _stop(self, reason: str) -> None:
+        if self._stop_reason is None:
+            self._stop_reason = reason
+        self.uc.emu_stop()
+
+    # -- SysTick: the harness's time grant ------------------------------------------------------
+    def systick_period_us(self) -> float:
+        clk = self.rcc.hclk_hz() if self.scs.csr & 4 else self.rcc.hclk_hz() / 8
+        return (self.scs.rvr + 1) * 1e6 / clk
+
+    def _systick_csr(self) -> int:
+        csr = self.scs.csr
+        if not csr & 1:
+            return csr
+        if self.ms >= self.grant_until:
+            self._idle = True
+            self.uc.emu_stop()
+            return csr
+        p = self.systick_period_us()
+        if abs(p - 1000.0) > 1e-6:
+            self._stop(f"SysTick period is {p:.3f} us (LOAD {self.scs.rvr}, HCLK {self.rcc.hclk_hz()} Hz): "
+                       "the model grants whole ms")
+            return csr
+        self._advance_ms()
+        return csr | (1 << 16)
+
+    def _advance_ms(self) -> None:
+        self.ms += 1
+        for f in self.on_ms:
+            f(self)
+        if self.iwdg.elapse(1000):
+            self._stop("IWDG")
+
+    # -- reset and run --------------------------------------------------------------------------
+    def cpu_reset(self) -> None:
+        """Core reset from the vector table at 0 (the flash alias): SP and PC from words 0
+        and 1, Thumb state. RAM keeps its content, as on silicon."""
+        sp = int.from_bytes(self.uc.mem_read(0, 4), "little")
+        pc = int.from_bytes(self.uc.mem_read(4, 4), "little")
+        if pc == 0xFFFFFFFF or not pc & 1:
+            raise BoardError(f"{self.name}: no valid reset vector (0x{pc:08x}): flash empty or not Thumb code")
+        self.uc.reg_write(UC_ARM_REG_SP, sp)
+        self.uc.reg_write(UC_ARM_REG_LR, 0xFFFFFFFF)
+        self.uc.reg_write(UC_ARM_REG_XPSR, 0x01000000)
+        self.pc = pc & ~1
+
+    def system_reset(self, reason: str) -> None:
+        """A reset of the whole chip but its RAM: watchdog or SYSRESETREQ (RM0008 7.1)."""
+        self.resets += 1
+        self.reset_reasons.append((self.ms, reason))
+        for m in (self.adc, self.iwdg, self.scs, self.can, *self.gpio.values()):
+            m.reset()
+        self.rcc.reset()
+        self.rcc.csr_flags |= (1 << 29) if reason == "IWDG" else (1 << 28)
+        self.rcc.csr_flags |= 1 << 26  # PINRSTF is set with every reset source
+        for base, size, _n in RAM_PAGES:
+            self.uc.mem_write(base, b"\0" * size)
+        self.cpu_reset()
+
+    def run_until(self, ms: int) -> None:
+        """Run until the board has consumed its SysTick ms up to `ms` and is idle."""
+        self.grant_until = ms
+        while True:
+            self._idle = False
+            self._stop_reason = None
+            budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
+            try:
+                self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
+            except UcError as e:
+                if self._stop_reason is None:
+                    self._stop_reason = f"fault: {e} at pc 0x{self.uc.reg_read(UC_ARM_REG_PC):08x}"
+            self.pc = self.uc.reg_read(UC_ARM_REG_PC)
+            reason = self._stop_reason
+            if self._idle and reason is None:
+                return
+            if reason in ("IWDG", "SYSRESETREQ"):
+                self.system_reset(reason)
+                continue
+            if reason is not None and not reason.startswith("fault"):
+                raise BoardError(f"{self.name}: {reason}")
+            # A fault (on silicon: the HardFault handler's loop), or the cycle budget of the
+            # granted time used up without an idle SysTick read (a stuck loop): the time
+            # passes without the firmware, and the watchdog counts it.
+            if not self.hang_until(self.grant_until, reason or "no SysTick read for the granted time"):
+                return
+
+    last_hang: Optional[str] = None
+
+    def hang_until(self, ms: int, why: str) -> bool:
+        """The CPU does not reach its loop: ms pass without SysTick reads (watchdog counts).
+        True if the watchdog reset the board meanwhile (it then runs again from reset)."""
+        self.last_hang = why
+        while self.ms < ms:
+            self.ms += 1
+            for f in self.on_ms:
+                f(self)
+            if self.iwdg.elapse(1000):
+                self.system_reset("IWDG")
+                return True
+        return False
+
+    # -- what the harness reads -----------------------------------------------------------------
+    def read_word(self, addr: int) -> int:
+        return int.from_bytes(self.uc.mem_read(addr, 4), "little")
+
+    def pwm_pulses_us(self) -> list[int]:
+        """Pulse width of TIM4 CH1..CH3 (PB6, PB7, PB8) in us, 0 = no pulses: the timer
+        (RM0008 15.3.9 PWM mode) must run, the channel be enabled in PWM mode 1 and its pin
+        be an alternate-function output, with TIM4 and GPIOB clocked."""
+        raw = self.uc.mem_read(TIM4_BASE, 0x40)
+        w = lambda o: int.from_bytes(raw[o:o + 4], "little")  # noqa: E731
+        cr1, ccmr1, ccmr2, ccer, psc, arr = w(0x00), w(0x18), w(0x1C), w(0x20), w(0x28), w(0x2C)
+        if not (cr1 & 1) or not self.rcc.apb1_enabled(2) or not self.rcc.apb2_enabled(3):
+            return [0, 0, 0]
+        tim_clk = self.rcc.pclk1_hz() * (1 if ((self.rcc.cfgr >> 8) & 7) < 4 else 2)  # x2 if APB1 divided
+        tick_us = (psc + 1) * 1e6 / tim_clk
+        gpio = self.gpio["B"]
+        out = []
+        for ch, pin in ((0, 6), (1, 7), (2, 8)):
+            mode = ((ccmr1 if ch < 2 else ccmr2) >> (8 * (ch % 2) + 4)) & 7
+            enabled = (ccer >> (4 * ch)) & 1
+            pin_af = gpio.mode(pin) & 3 and gpio.mode(pin) >> 2 in (2, 3)
+            ccr = min(w(0x34 + 4 * ch), arr + 1)
+            out.append(int(round(ccr * tick_us)) if enabled and mode == 6 and pin_af else 0)
+        return out
+
+    def pwm_period_us(self) -> float:
+        raw = self.uc.mem_read(TIM4_BASE, 0x30)
+        psc, arr = int.from_bytes(raw[0x28:0x2C], "little"), int.from_bytes(raw[0x2C:0x30], "little")
+        tim_clk = self.rcc.pclk1_hz() * (1 if ((self.rcc.cfgr >> 8) & 7) < 4 else 2)
+        return (psc + 1) * (arr + 1) * 1e6 / tim_clk
+
+    def led_on(self) -> bool:
+        """PC13, active low (Blue Pill)."""
+        g = self.gpio["C"]
+        return g.is_output(13) and not (g.odr >> 13) & 1
