@@ -36,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--fault", action="append", default=[], metavar="KIND:KEY=V,...",
                      help="add a [[fault]] (docs/faults.md), e.g. loss:p=0.1 or reset:leg=R2,t_s=5; repeatable")
+    run.add_argument("--firmware", choices=("host", "board"),
+                     help="firmware backend: host library (default) or six emulated STM32F103 boards")
     run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim)")
 
     sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each")
@@ -75,6 +77,7 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         ("start", "mode"): args.start,
         ("start", "seed"): args.start_seed,
         ("bus", "interface"): args.bus_interface,
+        ("firmware", "backend"): args.firmware,
     }
     for path, value in overrides.items():
         if value is None:

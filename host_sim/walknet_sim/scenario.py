@@ -27,6 +27,9 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [bus]
     interface = "walknet-sim" # any python-can interface: walknet-sim (lockstep, fast), virtual, ...
     channel = "walknet"       # channel name
+    [firmware]
+    backend = "host"          # host (the host library) | board (six emulated STM32F103 boards
+                              # running build/stm32f103/walknet-leg.elf, docs/boards.md)
     [[perturbation]]          # hold one leg's joints (its servos ignore the controller)
     leg = "R2"
     t_s = 6.0
@@ -60,7 +63,7 @@ CONTROL_PERIOD_S = 0.01
 
 FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
          "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
-         "bus.interface": "--bus-interface"}
+         "bus.interface": "--bus-interface", "firmware.backend": "--firmware"}
 """The command-line flag that sets each scenario key, so that an error can name both."""
 TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
 START_MODES = ("random", "tripod", "same-x")
@@ -108,6 +111,14 @@ class Bus:
     channel: str = "walknet"
 
 
+FIRMWARE_BACKENDS = ("host", "board")
+
+
+@dataclass
+class FirmwareBackend:
+    backend: str = "host"
+
+
 @dataclass
 class Perturbation:
     leg: str = "R2"
@@ -131,6 +142,7 @@ class Scenario:
     physics: Physics = field(default_factory=Physics)
     sensors: Sensors = field(default_factory=Sensors)
     bus: Bus = field(default_factory=Bus)
+    firmware: FirmwareBackend = field(default_factory=FirmwareBackend)
     perturbation: list[Perturbation] = field(default_factory=list)
     output: Output = field(default_factory=Output)
     fault_seed: int = 1                                  # faults.py: every random draw of the faults
@@ -144,7 +156,7 @@ class Scenario:
 
 
 _TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "sensors": Sensors, "bus": Bus,
-           "output": Output}
+           "output": Output, "firmware": FirmwareBackend}
 
 
 def _check_type(key: str, value: Any, expected: Any) -> Any:
@@ -232,6 +244,12 @@ def load(path: str | Path) -> Scenario:
 
 def validate(sc: Scenario) -> None:
     """Refuse values that cannot be simulated, naming the key."""
+    if sc.firmware.backend not in FIRMWARE_BACKENDS:
+        raise ScenarioError(f"scenario key 'firmware.backend': one of {', '.join(FIRMWARE_BACKENDS)}, "
+                            f"got {sc.firmware.backend!r}")
+    if sc.firmware.backend == "board" and (sc.fault or sc.controller):
+        raise ScenarioError("scenario key 'firmware.backend': the emulated boards run the flashed image "
+                            "with its own config; [[fault]] and [controller] need the host backend")
     if not 0.0 <= sc.speed_mps <= SPEED_MAX_MPS:
         raise ScenarioError(f"scenario key 'speed_mps': from 0 to {SPEED_MAX_MPS} m/s (what BODY_COMMAND "
                             f"carries; the gait is tuned for 0.03..0.25), got {sc.speed_mps}")

@@ -113,16 +113,25 @@ class Run:
             self.plant.close()
             raise
         try:
-            self.net = LegNetwork(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
+            if sc.firmware.backend == "board":  # six emulated boards (board/network.py)
+                from .board.network import BoardNetwork
+                net_class, configs_kw = BoardNetwork, {}
+            else:
+                net_class, configs_kw = LegNetwork, {"configs": configs}
+            self.net = net_class(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
                                   log_path=self.out / "can.log", log_channel="vcan0",
-                                  keep_frames=False, configs=configs)
+                                 keep_frames=False, **configs_kw)
+        except FileNotFoundError as e:  # --firmware board without `make board leg-config`
+            self.plant.close()
+            raise ScenarioError(f"scenario key 'firmware.backend': {e}") from e
         except Exception as e:  # python-can raises many kinds for an interface it cannot open
             self.plant.close()
             raise ScenarioError(f"scenario key 'bus.interface': cannot open python-can interface "
                                 f"{sc.bus.interface!r} on channel {sc.bus.channel!r}: {e}") from e
         from . import faults  # arbitration, bus time and the scenario's faults (lockstep bus)
 
-        self.faults = faults.install(sc, self.net, self.fw, self.period_ms)
+        self.faults = faults.install(sc, self.net, self.fw, self.period_ms) \
+            if sc.firmware.backend == "host" else None
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
         self.ticks_done = 0
         # What the run is, written before it starts, so a crash cannot lose it.

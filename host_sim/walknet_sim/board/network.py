@@ -68,6 +68,7 @@ class BoardLeg:
         wire.attach(leg, self.board.can)
         self.out_fields = fw.out_fields
         self.out = [0] * fw.out_words
+        self.bus = None  # on the wire (canwire.py), not on a python-can Bus of its own
         self._of = fw.out_fields
         self._own_leg_state = 0x20 | (LEGS.index(leg) + 1)
         self._last_leg_state: Optional[bytes] = None
