@@ -11,14 +11,13 @@
 #
 # Ports are found by wildcard: a new firmware/port/<board>/ is linted with the generic
 # flags below plus LINT_FLAGS_<board> if it needs more (a cross target, a define).
-# LINT_EXCLUDE_PORTS keeps a port out while it is young; at present:
-#   stm32f103  the STM32F103 leg board of issue 7, being written right now (engineer D1):
-#              half-written code must not break make test. Lint it by hand with
-#              `make lint LINT_EXCLUDE_PORTS=` and remove it from this list once it settles.
+# LINT_EXCLUDE_PORTS keeps a port out while it is young (lint it by hand with
+# `make lint LINT_EXCLUDE_PORTS=` until it is clean); at present none: the STM32F103 board
+# port of issue 7 is clean and linted like the others.
 
 CLANG_TIDY ?= clang-tidy
 CPPCHECK   ?= cppcheck
-LINT_EXCLUDE_PORTS ?= stm32f103
+LINT_EXCLUDE_PORTS ?=
 LINT_DIR   := $(BUILD)/lint
 LINT_PORTS := $(filter-out $(LINT_EXCLUDE_PORTS),$(notdir $(patsubst %/,%,$(sort $(wildcard firmware/port/*/)))))
 LINT_SRC   := $(CORE_SRC) $(sort $(wildcard firmware/node/*.c)) \
