@@ -1,0 +1,97 @@
+"""The leg board image that `make flash` writes (build/stm32f103/walknet-leg.elf + the
+config pages), booted on six emulated STM32F103 boards (host_sim/walknet_sim/board/):
+the driver against the bxCAN model, the watchdog, and the walk against the host build."""
+import json
+import subprocess
+
+import pytest
+
+from walknet_sim import paths, scenario
+from walknet_sim.board import network
+from walknet_sim.board.stm32 import load_elf_segments
+from walknet_sim.firmware import LEGS, Firmware
+from walknet_sim.simulation import run_scenario
+
+BOARD = paths.BUILD / "stm32f103"
+pytestmark = pytest.mark.skipif(not (BOARD / "walknet-leg.elf").exists() or not (BOARD / "config-R3.bin").exists(),
+                                reason=f"{BOARD}/walknet-leg.elf or config pages missing: "
+                                       f"`make BUILD={paths.BUILD} board leg-config` (make test builds them)")
+
+
+@pytest.fixture(scope="module")
+def fw():
+    return Firmware()
+
+
+def standing(net, ticks, t0=0):
+    q = [[0, int(0.3 * 65536), int(-1.2 * 65536)]] * 6
+    for k in range(t0, t0 + ticks):
+        net.tick_q16(10 * k, q, [True] * 6, walk=True, speed=0.1)
+
+
+def test_driver_programs_exactly_the_acceptance_list(fw):
+    with network.BoardNetwork(fw, channel="t-filters") as net:
+        for leg in LEGS:
+            cell = net.nodes[leg].board.can
+            node = fw.node(leg)
+            want = {int(node.node.accept[i]) for i in range(node.node.accept_count)}
+            got = {i for i in range(2048) if cell.filter_match(network.Frame(i, b"")) is not None}
+            assert got == want, leg
+            assert cell.btr & 0x03FF03FF == 0x00050008      # 500 kbit/s at 36 MHz, 87.5 %
+            assert cell.mcr & 0x40 and not cell.mcr & 0x04   # ABOM on, TXFP = 0
+
+
+def test_frames_leave_in_identifier_order_and_none_is_lost(fw):
+    with network.BoardNetwork(fw, channel="t-order") as net:
+        standing(net, 30)
+        ids = [m.arbitration_id for m in net.sniffer.frames]
+        stats = [net.nodes[leg].board.can.stats for leg in LEGS]
+    # within one tick's burst (the boards all send at their control tick) the bus carries
+    # the LEG_STATE frames by identifier: L1 0x21 before R3 0x26
+    bursts = [ids[i:i + 6] for i in range(len(ids) - 6) if ids[i] == 0x21]
+    assert bursts and all(b == [0x21, 0x22, 0x23, 0x24, 0x25, 0x26] for b in bursts[:10])
+    assert all(s["rx_overrun"] == 0 and s["tx_err"] == 0 for s in stats)
+    assert all(s["tx_ok"] > 30 for s in stats)
+
+
+def test_watchdog_resets_a_stuck_board_and_it_rejoins(fw):
+    elf = BOARD / "walknet-leg.elf"
+    nm = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
+    step = next(int(l.split()[0], 16) for l in nm.splitlines() if l.split()[-1] == "wn_node_step")
+    with network.BoardNetwork(fw, channel="t-wdg") as net:
+        standing(net, 20)
+        r2 = net.nodes["R2"].board
+        saved = bytes(r2.uc.mem_read(step, 2))
+        r2.uc.mem_write(step, b"\xfe\xe7")          # `b .` at wn_node_step: the loop stops
+        r2.uc.ctl_remove_cache(step, step + 2)
+        standing(net, 4, 20)
+        assert r2.resets == 0
+        standing(net, 4, 24)                          # > 51.2 ms without a kick
+        assert r2.resets >= 1 and r2.reset_reasons[0][1] == "IWDG"
+        r2.uc.mem_write(step, saved)                 # the fault is gone after the reset
+        r2.uc.ctl_remove_cache(step, step + 2)
+        n0 = len(net.sniffer.frames)
+        standing(net, 110, 28)                        # past the board's first BOARD_DIAGNOSTICS (1 s)
+        after = [m for m in net.sniffer.frames[n0:]]
+        assert r2.resets == 1
+        assert [m.arbitration_id for m in after].count(0x25) >= 100   # R2's LEG_STATE is back
+        diag = [m for m in after if m.arbitration_id == 0x65]         # BOARD_DIAGNOSTICS_R2
+        assert diag, "R2 sent no BOARD_DIAGNOSTICS after its reset"
+        dec = net.body.db.decode_message(0x65, diag[0].data, decode_choices=False)
+        assert dec["RESET_CAUSE"] == 2, dec                           # "watchdog" (DBC value table)
+
+
+def test_emulated_boards_walk_like_the_host_build(tmp_path):
+    base = {"duration_s": 3.0, "output": {"video": False}}
+    host = run_scenario(scenario.from_dict(base), tmp_path / "host", pictures=False)
+    board = run_scenario(scenario.from_dict({**base, "firmware": {"backend": "board"}}), tmp_path / "board",
+                         pictures=False)
+    assert board["error"] is None and board["falls"] == 0
+    assert board["steps_per_leg"] == host["steps_per_leg"]
+    assert abs(board["mean_swing_duration_s"] - host["mean_swing_duration_s"]) <= 0.02
+    assert abs(board["mean_stance_duration_s"] - host["mean_stance_duration_s"]) <= 0.03
+    assert abs(board["body_distance_m"] - host["body_distance_m"]) <= 0.02
+    for leg in LEGS:
+        c = board["node_counters"][leg]
+        assert c["rx_overrun"] == 0 and c["resets"] == 0 and c["tx_ok"] > 250
+    assert json.loads((tmp_path / "board" / "scenario.json").read_text())["firmware"]["backend"] == "board"
