@@ -325,32 +325,36 @@ def disrupted(sim, criterion, period, clean_steps):
     raise ValueError(criterion)
 
 
-def noise_tests(kinds, r: Reading, amps, groups, runs, seed=0, readings=None):
+def noise_tests(kinds, r: Reading, amps, groups, runs, seed=0, readings=None, criteria=None):
     """The noise test of several nets at once (kinds; readings, if given, one per kind,
     e.g. the mixed net of several training seeds). For each: the amplitude at which at
     least half of a group's runs are disrupted, per group of seeds. amps[0] must be 0
-    (the noise-free run gives the period)."""
+    (the noise-free run gives the period). With criteria (a list), one simulation serves
+    them all and the result is {criterion: [result per kind]}."""
     assert amps[0] == 0.0
     readings = readings or [r] * len(kinds)
     sims = simulate([net(k, rr) for k, rr in zip(kinds, readings)], r, amps, groups * runs, seed)
-    out = []
-    for i in range(len(kinds)):
-        sim = {k: v[i] for k, v in sims.items()}
-        clean_steps = int(sim["steps"][0, 0])
-        if clean_steps < 3:
-            out.append({"oscillates": False, "thresholds": [None] * groups, "share": None, "period": None,
-                        "summary": summary([None] * groups)})
-            continue
-        period = r.ticks / clean_steps
-        bad = disrupted(sim, r.criterion, period, clean_steps)      # amps x runs
-        share = bad.reshape(len(amps), groups, runs).mean(2)        # amps x groups
-        th = []
-        for g in range(groups):
-            hit = np.nonzero(share[:, g] >= 0.5)[0]
-            th.append(float(amps[hit[0]]) if hit.size else None)
-        out.append({"oscillates": True, "thresholds": th, "share": bad.mean(1).tolist(), "period": period,
-                    "clean_disrupted": bool(bad[0].any()), "summary": summary(th)})
-    return out
+    by = {}
+    for crit in (criteria or [r.criterion]):
+        out = []
+        for i in range(len(kinds)):
+            sim = {k: v[i] for k, v in sims.items()}
+            clean_steps = int(sim["steps"][0, 0])
+            if clean_steps < 3:
+                out.append({"oscillates": False, "thresholds": [None] * groups, "share": None, "period": None,
+                            "summary": summary([None] * groups)})
+                continue
+            period = r.ticks / clean_steps
+            bad = disrupted(sim, crit, period, clean_steps)             # amps x runs
+            share = bad.reshape(len(amps), groups, runs).mean(2)        # amps x groups
+            th = []
+            for g in range(groups):
+                hit = np.nonzero(share[:, g] >= 0.5)[0]
+                th.append(float(amps[hit[0]]) if hit.size else None)
+            out.append({"oscillates": True, "thresholds": th, "share": bad.mean(1).tolist(), "period": period,
+                        "clean_disrupted": bool(bad[0].any()), "summary": summary(th)})
+        by[crit] = out
+    return by if criteria else by[r.criterion]
 
 
 def noise_test(kind, r: Reading, amps, groups, runs, seed=0):
@@ -446,14 +450,7 @@ def noise_part(amps, groups, runs, quick=False, mixed_seeds=range(6)):
         row = {"group": group, "reading": v.label(base), "fields": dict(v.__dict__), "nets": {}}
         kinds = ["mixed"] if v.table1 else list(KINDS)
         row["nets"] = dict(zip(kinds, noise_tests(kinds, v, amps, groups, runs)))
-        sums = [row["nets"].get(k, {}).get("summary", {}) for k in KINDS]
-        means = [sm.get("mean") for sm in sums]
-        row["complete"] = all(m is not None for m in means) and not any(sm["n_none"] for sm in sums)
-        if row["complete"]:
-            # the paper's order, resolved: the ranges over the groups of seeds do not overlap
-            row["order_ok"] = bool(sums[0]["max"] < sums[1]["min"] and sums[1]["max"] < sums[2]["min"])
-            row["order_of_means"] = bool(means[0] < means[1] < means[2])
-            row["rel_error"] = float(np.mean([abs(m / PAPER_NOISE[k] - 1.0) for m, k in zip(means, KINDS)]))
+        row.update(judge(row["nets"]))  # the paper's order (resolved: group ranges apart), error
         rows.append(row)
     complete = [r for r in rows if r["complete"]]
     ordered = [r for r in complete if r["order_ok"]]
@@ -478,6 +475,89 @@ def noise_part(amps, groups, runs, quick=False, mixed_seeds=range(6)):
             "closest": closest["reading"], "closest_ordered": closest_ordered["reading"] if closest_ordered else None,
             "mixed_free_direction": free, "threshold_unit_bounds": bounds,
             "stalled_share_threshold_units": stalled, "stalled_amp": TRAP_AMP, "paper": PAPER_NOISE}
+
+
+FACTORIAL = {"act": tuple(ACTS), "noise": tuple(NOISES), "sensors": ("leg", "fed"), "leg_stops": (False, True),
+             "ticks": (200, 1000, 5000), "criterion": tuple(CRITERIA)}
+
+
+def judge(nets):
+    """Order (resolved: the groups' ranges do not overlap; and of the means) and mean
+    relative error against the paper, of {kind: result} with every net's summary."""
+    if any(k not in nets for k in KINDS):
+        return {"complete": False}
+    sums = [nets[k]["summary"] for k in KINDS]
+    if any(sm["mean"] is None or sm["n_none"] for sm in sums):
+        return {"complete": False}
+    means = [sm["mean"] for sm in sums]
+    return {"complete": True,
+            "order_ok": bool(sums[0]["max"] < sums[1]["min"] and sums[1]["max"] < sums[2]["min"]),
+            "order_of_means": bool(means[0] < means[1] < means[2]),
+            "rel_error": float(np.mean([abs(m / PAPER_NOISE[k] - 1.0) for m, k in zip(means, KINDS)]))}
+
+
+def factorial(amps, groups, runs, log=print, partial=None):
+    """Every combination of FACTORIAL (one simulation serves all criteria): does any reading
+    give the paper's order, and which comes closest? Minutes of CPU: not part of the default run.
+    partial: a JSON-lines file of the simulations done so far, so that a run resumes."""
+    import itertools
+    rows = []
+    sim_axes = [k for k in FACTORIAL if k != "criterion"]
+    done = {}
+    if partial is not None and partial.exists():
+        for ln in partial.read_text().splitlines():
+            if ln.strip():
+                d = json.loads(ln)
+                if d.get("setup") == [list(map(float, amps)), groups, runs]:
+                    done[d["sim"]] = d["rows"]
+    n = int(np.prod([len(FACTORIAL[k]) for k in sim_axes]))
+    for i, vals in enumerate(itertools.product(*(FACTORIAL[k] for k in sim_axes))):
+        r = replace(Reading(), **dict(zip(sim_axes, vals)))
+        key = r.label(Reading())
+        if key not in done:
+            sim_rows = []
+            by = noise_tests(list(KINDS), r, amps, groups, runs, criteria=list(FACTORIAL["criterion"]))
+            for crit, res in by.items():
+                nets = dict(zip(KINDS, res))
+                sim_rows.append({"reading": replace(r, criterion=crit).label(Reading()),
+                                 "means": {k: nets[k]["summary"]["mean"] for k in KINDS},
+                                 "summaries": {k: nets[k]["summary"] for k in KINDS}, **judge(nets)})
+            done[key] = sim_rows
+            if partial is not None:
+                with partial.open("a") as fh:
+                    fh.write(json.dumps({"setup": [list(map(float, amps)), groups, runs], "sim": key,
+                                         "rows": sim_rows}, default=float) + "\n")
+            log(f"factorial {i + 1}/{n}: {key}")
+        rows += done[key]
+    complete = [r for r in rows if r["complete"]]
+    best = sorted(complete, key=lambda r: r["rel_error"])
+    return {"axes": {k: list(v) for k, v in FACTORIAL.items()}, "groups": groups, "runs_per_group": runs,
+            "n": len(rows), "n_complete": len(complete),
+            "n_order_resolved": sum(r["order_ok"] for r in complete),
+            "n_order_of_means": sum(r["order_of_means"] for r in complete),
+            "closest": best[:10], "closest_order_resolved": [r for r in best if r["order_ok"]][:10],
+            "closest_order_of_means": [r for r in best if r["order_of_means"]][:10], "rows": rows}
+
+
+def factorial_table(fa):
+    def line(r):
+        s = r["summaries"]
+        return [r["reading"]] + [fmt_th(s[k]) for k in KINDS] + [
+            "yes" if r["order_ok"] else ("means only" if r["order_of_means"] else "no"),
+            f"{100 * r['rel_error']:.0f} %"]
+    hdr = ["reading", "inhibitory", "mixed", "excitatory", "order", "mean rel. error"]
+    md = [f"# Oscillators: every combination of the noise-test readings\n\n"
+          f"{fa['n']} readings (" + " x ".join(f"{k} {len(v)}" for k, v in fa["axes"].items()) +
+          f"), {fa['groups']} groups of {fa['runs_per_group']} runs; {fa['n_complete']} with a threshold for "
+          f"every net in every group; the paper's order resolved (ranges over the groups do not overlap) in "
+          f"{fa['n_order_resolved']}, in the means only in {fa['n_order_of_means']}.\n\n"
+          "## Closest to the paper (0.25 / 0.50 / 0.76)\n\n",
+          md_table(hdr, [line(r) for r in fa["closest"]]),
+          "\n## Closest with the paper's order resolved\n\n",
+          md_table(hdr, [line(r) for r in fa["closest_order_resolved"]]) if fa["closest_order_resolved"] else "none\n",
+          "\n## Closest with the paper's order in the means\n\n",
+          md_table(hdr, [line(r) for r in fa["closest_order_of_means"]]) if fa["closest_order_of_means"] else "none\n"]
+    return "".join(md)
 
 
 # --------------------------------------------------------------------------- output
@@ -718,7 +798,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog=f"{NAME}.py", description=__doc__.strip().split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "experiments" / NAME)
     ap.add_argument("--quick", action="store_true", help="fewer seeds, amplitudes and runs")
+    ap.add_argument("--factorial", action="store_true",
+                    help="instead: every combination of the readings (minutes of CPU) -> factorial.{json,md}")
     args = ap.parse_args(argv)
+    if args.factorial:
+        t0 = time.perf_counter()
+        step, groups, runs = (0.04, 3, 4) if args.quick else (0.02, 4, 5)
+        args.out.mkdir(parents=True, exist_ok=True)
+        fa = factorial(np.round(np.arange(0.0, 1.0 + 1e-9, step), 6), groups, runs,
+                       partial=args.out / "factorial.partial.jsonl")
+        fa["wall_time_s"] = round(time.perf_counter() - t0, 1)
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "factorial.json").write_text(json.dumps(fa, indent=1, default=float) + "\n")
+        (args.out / "factorial.md").write_text(factorial_table(fa))
+        print(factorial_table(fa))
+        print(f"{NAME}: {args.out}/factorial.{{json,md}} in {fa['wall_time_s']} s")
+        return 0
     res = run(args.out, args.quick)
     print((args.out / "table.md").read_text())
     print(f"{NAME}: {args.out}/{{results.json,table.md,training.png,noise.png}} in {res['wall_time_s']} s")
