@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Benchmark of the emulated leg board (issue 7): build/bench/board.json.
+
+  board_cm3_instructions_per_tick_mean / _max   Cortex-M3 instructions per control tick of
+      the whole board loop (the 10 SysTick ms of one tick: driver, debouncer, ADC, the node
+      step, PWM, mailboxes), counted in the emulator over a walking run of six boards
+      (every executed instruction: a basic-block hook adds the instructions of each block,
+      taken from the image's disassembly);
+  board_flash_bytes / board_ram_bytes           walknet-leg.elf: text + data, data + bss;
+  board_sim_real_time_factor                    simulated s per wall s of the default scenario
+      with six emulated boards (physics included), on this machine.
+
+    .venv/bin/python tools/bench_board.py build/bench/board.json [--duration 10] [--count-s 3]
+(WALKNET_BUILD selects the build with the host library and build/.../stm32f103/.)
+"""
+from __future__ import annotations
+
+import argparse
+import bisect
+import json
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from unicorn import UC_HOOK_BLOCK
+
+from walknet_sim import paths, scenario
+from walknet_sim.firmware import LEGS
+from walknet_sim.simulation import Run
+
+
+def instruction_addresses(elf: Path) -> list[int]:
+    out = subprocess.run(["arm-none-eabi-objdump", "-d", str(elf)], check=True, capture_output=True,
+                         text=True).stdout
+    pat = re.compile(r"^\s*([0-9a-f]+):\s+[0-9a-f]{4}(?: [0-9a-f]{4})?\s+\S")
+    return sorted({int(m.group(1), 16) for m in map(pat.match, out.splitlines()) if m})
+
+
+def sizes(elf: Path) -> tuple[int, int]:
+    out = subprocess.run(["arm-none-eabi-size", "-A", str(elf)], check=True, capture_output=True,
+                         text=True).stdout
+    sec = {p[0]: int(p[1]) for p in (ln.split() for ln in out.splitlines()) if len(p) >= 3 and p[1].isdigit()}
+    flash = sum(v for k, v in sec.items() if k.startswith((".isr", ".vector", ".text", ".rodata", ".boot", ".ARM")))
+    data = sum(v for k, v in sec.items() if k.startswith(".data"))
+    bss = sum(v for k, v in sec.items() if k.startswith((".bss", ".noinit", ".stack", "._user_heap_stack")))
+    return flash + data, data + bss
+
+
+def count_instructions(duration_s: float) -> list[int]:
+    elf = paths.BUILD / "stm32f103" / "walknet-leg.elf"
+    addrs = instruction_addresses(elf)
+    sc = scenario.from_dict({"duration_s": duration_s, "firmware": {"backend": "board"},
+                             "output": {"video": False}})
+    with tempfile.TemporaryDirectory() as tmp:
+        r = Run(sc, Path(tmp))
+        counters = {}
+        cache: dict[tuple[int, int], int] = {}
+
+        def hook(uc, address, size, c):
+            key = (address, size)
+            n = cache.get(key)
+            if n is None:
+                n = cache[key] = bisect.bisect_left(addrs, address + size) - bisect.bisect_left(addrs, address)
+            c[0] += n
+        for leg in LEGS:
+            c = counters[leg] = [0]
+            r.net.nodes[leg].board.uc.hook_add(UC_HOOK_BLOCK, hook, c)
+        per_tick: list[int] = []
+        net_tick = r.net.tick_q16
+
+        def counted(*a, **k):
+            before = [counters[leg][0] for leg in LEGS]
+            net_tick(*a, **k)
+            per_tick.extend(counters[leg][0] - b for leg, b in zip(LEGS, before))
+        r.net.tick_q16 = counted
+        try:
+            r.run()
+        finally:
+            r.plant.close()
+    return per_tick[6 * 10:]  # leave out the first 10 ticks (boot, servos off)
+
+
+def real_time_factor(duration_s: float) -> tuple[float, dict]:
+    sc = scenario.from_dict({"duration_s": duration_s, "firmware": {"backend": "board"},
+                             "output": {"video": False}})
+    with tempfile.TemporaryDirectory() as tmp:
+        r = Run(sc, Path(tmp))
+        try:
+            s = r.run()
+        finally:
+            r.plant.close()
+    return s["real_time_factor"], s
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated s of the real-time run")
+    ap.add_argument("--count-s", type=float, default=3.0, help="simulated s of the counted run")
+    a = ap.parse_args(argv)
+    elf = paths.BUILD / "stm32f103" / "walknet-leg.elf"
+    if not elf.exists():
+        print(f"{elf} missing: make BUILD={paths.BUILD} board leg-config", file=sys.stderr)
+        return 1
+    flash, ram = sizes(elf)
+    ticks = count_instructions(a.count_s)
+    rtf, s = real_time_factor(a.duration)
+    res = {
+        "board_cm3_instructions_per_tick_mean": round(sum(ticks) / len(ticks), 1),
+        "board_cm3_instructions_per_tick_max": max(ticks),
+        "board_counted_ticks": len(ticks),
+        "board_flash_bytes": flash,
+        "board_ram_bytes": ram,
+        "board_sim_real_time_factor": round(rtf, 3),
+        "board_sim_duration_s": a.duration,
+        "board_sim_steps_per_leg": s.get("steps_per_leg"),
+        "board_sim_falls": s.get("falls"),
+    }
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(res, indent=2) + "\n")
+    for k, v in res.items():
+        print(f"{k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
