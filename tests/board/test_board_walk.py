@@ -61,6 +61,7 @@ def test_watchdog_resets_a_stuck_board_and_it_rejoins(fw):
     with network.BoardNetwork(fw, channel="t-wdg") as net:
         standing(net, 20)
         r2 = net.nodes["R2"].board
+        r2.exact_budget = True                        # the stuck loop ends by cycle count
         saved = bytes(r2.uc.mem_read(step, 2))
         r2.uc.mem_write(step, b"\xfe\xe7")          # `b .` at wn_node_step: the loop stops
         r2.uc.ctl_remove_cache(step, step + 2)

@@ -137,6 +137,7 @@ def test_watchdog_resets_a_board_whose_loop_stops(probe_elf):
     a, b, wire, log = pair(probe_elf)
     run([a, b], wire, 1, 20)
     assert a["boots"] == 1 and a.board.resets == 0
+    a.board.exact_budget = True                      # a stuck loop ends by cycle count, not wall time
     a["hang"] = 1
     run([a, b], wire, 21, 60)
     assert a.board.resets == 0                       # RLR 31, PR 4: (31 + 1) * 64 / 40 kHz = 51.2 ms

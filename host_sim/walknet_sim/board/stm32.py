@@ -15,6 +15,8 @@ reading SYST_CSR, the time has passed all the same (a hung loop): the watchdog c
 from __future__ import annotations
 
 import ctypes
+import threading
+import time
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -35,6 +37,45 @@ CYCLES_PER_US = 72
 RAM_PAGES = [(0x40000000, 0xC00, "TIM2-4"), (0x40006C00, 0x800, "BKP+PWR"), (0x40010000, 0x800, "AFIO+EXTI"),
              (0x40022000, 0x400, "FLASH interface"), (0xE000E400, 0x800, "NVIC"), (0xE0042000, 0x400, "DBGMCU")]
 STOP_ADDR = 0xFFFFFFF0  # never executed: the fixed "until" of every emu_start
+
+
+class _Watch:
+    """One thread for every board: stops an emu_start that runs longer than STUCK_WALL_S of
+    wall time (a loop that never reads SysTick again). The exact alternative, Unicorn's
+    instruction count (Board.exact_budget), costs 2.4x in speed, because it hooks every
+    instruction. A run stopped so is treated as stuck for the whole grant, so the board's
+    model time, and so the watchdog, stay deterministic; only the CPU state inside the stuck
+    loop depends on when it was stopped."""
+    STUCK_WALL_S = 2.0
+
+    def __init__(self):
+        self._board = None
+        self._t0 = 0.0
+        self._lock = threading.Lock()
+        self._thread = None
+
+    def arm(self, board) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name="board-watch", daemon=True)
+            self._thread.start()
+        self._t0 = time.monotonic()
+        self._board = board
+
+    def disarm(self) -> None:
+        self._board = None
+
+    def _loop(self) -> None:
+        while True:
+            time.sleep(0.05)
+            b = self._board
+            if b is not None and time.monotonic() - self._t0 > self.STUCK_WALL_S:
+                with self._lock:
+                    if self._board is b:
+                        b._stop_reason = b._stop_reason or "stuck"
+                        b.uc.emu_stop()
+
+
+_WATCH = _Watch()
 
 
 class BoardError(RuntimeError):
@@ -97,8 +138,7 @@ class Board:
         self.on_ms: list[Callable[["Board"], None]] = []   # called for each consumed ms
         self._stop_reason: Optional[str] = None
         self._idle = False
-        self.instructions = 0      # counted only when count_instructions is set (bench)
-        self.count_instructions = False
+        self.exact_budget = False  # True: Unicorn's instruction count bounds every run (slower)
         self.cpu_reset()
 
     # -- memory-mapped models -----------------------------------------------------------------
@@ -201,7 +241,14 @@ class Board:
             self._stop_reason = None
             budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
             try:
-                self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
+                if self.exact_budget:
+                    self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
+                else:
+                    _WATCH.arm(self)
+                    try:
+                        self.uc.emu_start(self.pc | 1, STOP_ADDR)
+                    finally:
+                        _WATCH.disarm()
             except UcError as e:
                 if self._stop_reason is None:
                     self._stop_reason = f"fault: {e} at pc 0x{self.uc.reg_read(UC_ARM_REG_PC):08x}"
@@ -212,6 +259,8 @@ class Board:
             if reason in ("IWDG", "SYSRESETREQ"):
                 self.system_reset(reason)
                 continue
+            if reason == "stuck":
+                reason = None
             if reason is not None and not reason.startswith("fault"):
                 raise BoardError(f"{self.name}: {reason}")
             # A fault (on silicon: the HardFault handler's loop), or the cycle budget of the
