@@ -30,6 +30,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [firmware]
     backend = "host"          # host (the host library) | board (six emulated STM32F103 boards
                               # running build/stm32f103/walknet-leg.elf, docs/boards.md)
+    board_io = false          # host with the boards' sensor/servo quantisation: can.log as a board run
     [[perturbation]]          # hold one leg's joints (its servos ignore the controller)
     leg = "R2"
     t_s = 6.0
@@ -117,6 +118,7 @@ FIRMWARE_BACKENDS = ("host", "board")
 @dataclass
 class FirmwareBackend:
     backend: str = "host"
+    board_io: bool = False  # host: the board's ADC/servo quantisation and frame order (docs/boards.md)
 
 
 @dataclass
@@ -247,7 +249,7 @@ def validate(sc: Scenario) -> None:
     if sc.firmware.backend not in FIRMWARE_BACKENDS:
         raise ScenarioError(f"scenario key 'firmware.backend': one of {', '.join(FIRMWARE_BACKENDS)}, "
                             f"got {sc.firmware.backend!r}")
-    if sc.firmware.backend == "board" and (sc.fault or sc.controller):
+    if (sc.firmware.backend == "board" or sc.firmware.board_io) and (sc.fault or sc.controller):
         raise ScenarioError("scenario key 'firmware.backend': the emulated boards run the flashed image "
                             "with its own config; [[fault]] and [controller] need the host backend")
     if not 0.0 <= sc.speed_mps <= SPEED_MAX_MPS:

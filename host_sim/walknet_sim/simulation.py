@@ -116,6 +116,9 @@ class Run:
             if sc.firmware.backend == "board":  # six emulated boards (board/network.py)
                 from .board.network import BoardNetwork
                 net_class, configs_kw = BoardNetwork, {}
+            elif sc.firmware.board_io:  # the host library with the board's I/O (board/hostio.py)
+                from .board.hostio import HostBoardIO
+                net_class, configs_kw = HostBoardIO, {}
             else:
                 net_class, configs_kw = LegNetwork, {"configs": configs}
             self.net = net_class(self.fw, interface=sc.bus.interface, channel=sc.bus.channel,
@@ -131,7 +134,7 @@ class Run:
         from . import faults  # arbitration, bus time and the scenario's faults (lockstep bus)
 
         self.faults = faults.install(sc, self.net, self.fw, self.period_ms) \
-            if sc.firmware.backend == "host" else None
+            if sc.firmware.backend == "host" and not sc.firmware.board_io else None
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
         self.ticks_done = 0
         # What the run is, written before it starts, so a crash cannot lose it.
