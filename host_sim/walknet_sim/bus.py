@@ -20,7 +20,7 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import can
 
-from . import protocol
+from . import kernelbus, protocol
 from .firmware import FRAME_RECORD, LEGS, Firmware, LegNode
 
 DEFAULT_INTERFACE = "virtual"
@@ -30,11 +30,15 @@ DEFAULT_CHANNEL = "walknet"
 def open_bus(interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL, **kwargs) -> can.BusABC:
     """One node's Bus, any python-can interface by name (the simulator's lockstep
     "walknet-sim" is one of them). virtual: unbounded queue (a bounded one blocks the
-    *sender*) and the sender's timestamp (simulation time) kept."""
+    *sender*) and the sender's timestamp (simulation time) kept. lockstep=True (what
+    LegNetwork asks for): on a kernel interface (socketcan) the Bus is wrapped so that a
+    node's drain waits for the frames the others sent (kernelbus.py, docs/socketcan.md)."""
+    lockstep = kwargs.pop("lockstep", False)
     if interface == "virtual":
         kwargs.setdefault("preserve_timestamps", True)
         kwargs.setdefault("receive_own_messages", False)
-    return can.Bus(interface=interface, channel=channel, **kwargs)
+    bus = can.Bus(interface=interface, channel=channel, **kwargs)
+    return kernelbus.wrap(bus, interface, channel) if lockstep else bus
 
 
 class NodeFrame(can.Message):
@@ -144,6 +148,9 @@ class Sniffer:
             if now_ms is not None:
                 msg.timestamp = now_ms / 1000.0
             msg.channel = self.log_channel
+            # candump -L's R/T: a kernel bus marks frames of local sockets T (sent here); the
+            # log says what the sniffer saw, R on every bus (docs/socketcan.md)
+            msg.is_rx = True
             if log:
                 log(msg)
         if self.keep:
@@ -200,6 +207,7 @@ class LegNetwork:
                  **bus_kwargs):
         # configs: leg -> wn_config_t (cffi) to use instead of wn_config_default (controller.py)
         self.fw = fw or Firmware()
+        bus_kwargs.setdefault("lockstep", True)  # a kernel bus waits for each tick's frames
         self.sniffer = Sniffer(interface, channel, log_path, log_channel, keep=keep_frames, **bus_kwargs)
         configs = configs or {}
         self.nodes = {leg: NodeBus(self.fw.node(leg, now_ms, configs.get(leg)),

@@ -2,6 +2,7 @@
 
     walknet-sim run [--speed V] [--duration S] [--terrain KIND] [--terrain-seed N]
                     [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR] [--no-video]
+                    [--bus-interface NAME] [--bus-channel CH]
     walknet-sim sweep SWEEP.toml --out DIR [--workers N] [--engine local|dask] [--scheduler ADDR]
     walknet-sim analyze DIR
     walknet-sim sniff [--log FILE | --interface NAME --channel CH] [--count N]
@@ -33,12 +34,16 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--start-seed", type=int, help="seed of the random start")
     run.add_argument("--out", type=Path, default=Path("out/run"), help="run directory (default out/run)")
     run.add_argument("--no-video", action="store_true", help="skip walk.gif")
+    run.add_argument("--no-pictures", action="store_true",
+                     help="skip gait.png, positions.png, frames.png and walk.gif (data files only)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--fault", action="append", default=[], metavar="KIND:KEY=V,...",
                      help="add a [[fault]] (docs/faults.md), e.g. loss:p=0.1 or reset:leg=R2,t_s=5; repeatable")
     run.add_argument("--firmware", choices=("host", "board"),
                      help="firmware backend: host library (default) or six emulated STM32F103 boards")
-    run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim)")
+    run.add_argument("--bus-interface", help="python-can interface of the simulated bus (default walknet-sim; "
+                     "socketcan: a kernel bus, docs/socketcan.md)")
+    run.add_argument("--bus-channel", help="channel of that bus (default walknet; socketcan: vcan0, can0)")
 
     sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each")
     sw.add_argument("sweep_file", type=Path, help="TOML sweep file: [base], [grid], [random] (docs/sweeps.md)")
@@ -78,6 +83,7 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         ("start", "seed"): args.start_seed,
         ("bus", "interface"): args.bus_interface,
         ("firmware", "backend"): args.firmware,
+        ("bus", "channel"): args.bus_channel,
     }
     for path, value in overrides.items():
         if value is None:
@@ -99,7 +105,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .simulation import run_scenario
 
     sc = _scenario_from_args(args)
-    summary = run_scenario(sc, args.out, progress=not args.no_progress)
+    summary = run_scenario(sc, args.out, progress=not args.no_progress, pictures=not args.no_pictures)
     print(format_summary(summary))
     print(f"\nrun directory: {args.out}")
     for name in ("summary.json", "trace.csv", "can.log", "robot.json", "terrain.json", "scenario.json",

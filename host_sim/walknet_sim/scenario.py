@@ -26,7 +26,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     seed = 1                  # noise generator
     [bus]
     interface = "walknet-sim" # any python-can interface: walknet-sim (lockstep, fast), virtual, ...
-    channel = "walknet"       # channel name
+    channel = "walknet"       # channel name (socketcan: vcan0, can0; docs/socketcan.md)
     [firmware]
     backend = "host"          # host (the host library) | board (six emulated STM32F103 boards
                               # running build/stm32f103/walknet-leg.elf, docs/boards.md)
@@ -64,7 +64,7 @@ CONTROL_PERIOD_S = 0.01
 
 FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
          "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
-         "bus.interface": "--bus-interface", "firmware.backend": "--firmware"}
+         "bus.interface": "--bus-interface", "firmware.backend": "--firmware", "bus.channel": "--bus-channel"}
 """The command-line flag that sets each scenario key, so that an error can name both."""
 TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
 START_MODES = ("random", "tripod", "same-x")

@@ -296,6 +296,9 @@ class Run:
             "recovery": m.get("recovery"),
             "max_joint_separation_m": rep["max_joint_separation_m"],
             "frames_on_bus": sniffer.count,
+            # kernel bus (socketcan) only: frames that missed their tick (kernelbus.py)
+            "bus_late_frames": sum(getattr(b, "late", 0) for b in
+                                   [nb.bus for nb in self.net.nodes.values()] + [sniffer.bus]),
             "bus_load_500k": sniffer.bits / sim_s / 500_000 if sim_s > 0 else 0.0,
             "node_counters": {leg: n.counters() for leg, n in zip(LEGS, self.nodes)},
             # faults.py: the faults applied, what each node counted, what the bus carried

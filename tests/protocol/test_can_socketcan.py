@@ -1,5 +1,6 @@
 """The SocketCAN leg node program (firmware/port/socketcan). It builds everywhere; running it
-on a bus needs a kernel with AF_CAN and a vcan/can interface, else those tests skip."""
+on a bus needs a kernel with AF_CAN and a vcan/can interface, else those tests skip here.
+make test-socketcan runs this file again inside its VM (docs/socketcan.md), where they run."""
 import errno
 import os
 import socket
@@ -53,12 +54,25 @@ def test_leg_node_on_vcan():
     with can.Bus(interface="socketcan", channel=IFACE) as bus:
         p = subprocess.Popen([str(BIN), IFACE, "L2", "50"], stdout=subprocess.PIPE, text=True)
         seen = []
-        while p.poll() is None or (m := bus.recv(0.05)) is not None:
-            m = bus.recv(0.05)
+        # until the node has exited and its last frames are read (each frame kept once)
+        while (m := bus.recv(0.05)) is not None or p.poll() is None:
             if m is not None:
                 seen.append(m)
-        p.wait(10)
+        out, _ = p.communicate(timeout=10)
+    assert p.returncode == 0, out
     states = [m for m in seen if m.arbitration_id == protocol.leg_state_id("L2")]
-    assert len(states) >= 45
+    assert len(states) == 50  # one per tick: the socket was bound before the first step
+    alive = [db.decode_message(m.arbitration_id, m.data)["ALIVE"] for m in states]
+    assert all((b - a) % 16 == 1 for a, b in zip(alive, alive[1:]))
     for m in seen:
-        db.decode_message(m.arbitration_id, m.data)
+        msg = db.get_message_by_frame_id(m.arbitration_id)
+        assert m.dlc == msg.length
+        msg.decode(bytes(m.data))
+    assert "ticks" in out and "tx errors 0" in out
+
+
+@needs_binary
+def test_bad_leg_and_extra_arguments_are_refused():
+    for args in (["vcan0", "L7"], ["vcan0", "L1", "5", "6"], ["vcan0", "L1", "5", "--filter"]):
+        r = subprocess.run([str(BIN), *args], capture_output=True, text=True, timeout=10)
+        assert r.returncode == 1 and "usage" in r.stderr, args

@@ -2,16 +2,21 @@
 # guest_checks.sh - the checks of the SocketCAN VM (docs/socketcan.md), run by init chrooted
 # into the host's root filesystem (read-only 9p), with vcan0 up. Everything goes to $RESULTS
 # (the writable shared folder); the host asserts it (tests/socketcan/check_vm_results.py).
-# Environment (set by init from the kernel command line): WALKNET_ROOT, WALKNET_BUILD, RESULTS.
+# Environment (set by init from the kernel command line): WALKNET_ROOT, WALKNET_BUILD,
+# WALKNET_VM_WORK, RESULTS.
 #   1 + 4  walk_check.py: six walknet-leg-node + a body node, candump -L and walknet-sim sniff
 #   2      filter_check.py: CAN_RAW_FILTER from the acceptance list, with a no-filter control
+#   +      tests/protocol/test_can_socketcan.py (skips on the host, runs here)
 #   3      walknet-sim run on vcan1 (--bus-interface socketcan) and on the lockstep bus, same code,
 #          beside check 2 (its own bus: the simulator must be the only sender on its channel)
 set -u
 cd "$WALKNET_ROOT" || exit 1
-export PYTHONDONTWRITEBYTECODE=1 MPLCONFIGDIR=/tmp/mpl PYTHONPATH="$WALKNET_ROOT/tools/socketcan_vm"
+# this checkout's walknet_sim first (the .venv's editable install may point at another one)
+export PYTHONDONTWRITEBYTECODE=1 MPLCONFIGDIR="$TMPDIR/mpl" \
+    PYTHONPATH="$WALKNET_ROOT/host_sim:$WALKNET_ROOT/tools/socketcan_vm"
 export WALKNET_BUILD RESULTS
 PY="$WALKNET_ROOT/.venv/bin/python"
+cp -r "$WALKNET_VM_WORK/mpl" "$TMPDIR/mpl" 2>/dev/null || mkdir -p "$TMPDIR/mpl"  # font cache made on the host
 SIM="$WALKNET_ROOT/.venv/bin/walknet-sim"
 SIM_S=${WALKNET_SIM_S:-2}
 rc=0
@@ -42,6 +47,9 @@ step walk "$PY" tools/socketcan_vm/walk_check.py  # alone: its timing is checked
 step sim sim_pair > "$RESULTS/sim.step" &
 sp=$!
 step filter "$PY" tools/socketcan_vm/filter_check.py
+# the project's own SocketCAN tests, which skip on the host (no AF_CAN), run here
+step pytest_socketcan "$PY" -m pytest -q -p no:cacheprovider --junitxml="$RESULTS/test_can_socketcan.xml" \
+    tests/protocol/test_can_socketcan.py
 wait $sp
 cat "$RESULTS/sim.step"
 grep -q "^sim exit 0" "$RESULTS/sim.step" || rc=1

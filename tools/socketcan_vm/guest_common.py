@@ -11,7 +11,7 @@ import can
 
 from walknet_sim import paths
 
-RESULTS = Path(os.environ.get("RESULTS", "/tmp/results"))
+RESULTS = Path(os.environ.get("RESULTS", "/dev/shm/results"))
 IFACE = os.environ.get("WALKNET_CAN_IFACE", "vcan0")
 LEG_NODE = paths.BUILD / "socketcan" / "walknet-leg-node"
 VENV_BIN = paths.ROOT / ".venv" / "bin"

@@ -16,7 +16,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 die() { echo "socketcan-vm: FAIL: $*" >&2; exit 1; }
 QEMU=${QEMU:-qemu-system-x86_64}
 BUSYBOX=${BUSYBOX:-/bin/busybox}
-VM_TIMEOUT=${VM_TIMEOUT:-240}
+VM_TIMEOUT=${VM_TIMEOUT:-420}
 command -v "$QEMU" >/dev/null || die "no $QEMU (Debian: apt-get install qemu-system-x86; tools/setup-debian.sh does)"
 [ -x "$BUSYBOX" ] && "$BUSYBOX" --list 2>/dev/null | grep -qx insmod \
   || die "no static busybox at $BUSYBOX (Debian: apt-get install busybox-static)"
@@ -31,10 +31,18 @@ qemu() { # accel mode results-dir console-log timeout-s
   timeout --foreground -k 5 "$tmo" "$QEMU" -accel "$accel" -cpu "$cpu" -smp 2 -m 1024 \
     -nographic -no-reboot -net none -serial file:"$log" -monitor none \
     -kernel "$vmlinuz" -initrd "$work/initramfs.cpio" \
-    -append "console=ttyS0 quiet panic=-1 walknet.mode=$mode walknet.root=$root walknet.build=$build${GUEST_SCRIPT:+ walknet.script=$GUEST_SCRIPT}" \
+    -append "console=ttyS0 quiet panic=-1 walknet.mode=$mode walknet.root=$root walknet.build=$build walknet.work=$work${GUEST_SCRIPT:+ walknet.script=$GUEST_SCRIPT}" \
     -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
     -virtfs local,path="$res",mount_tag=results,security_model=none,multidevs=remap </dev/null >/dev/null 2>&1
 }
+
+# matplotlib's font cache, built here once: in the guest (an empty tmpfs) it would be rebuilt
+# on every boot, scanning the fonts over 9p under emulation (the guest copies this one)
+if [ ! -d "$work/mpl" ]; then
+  MPLCONFIGDIR="$work/mpl.tmp" "$root/.venv/bin/python" -c "import matplotlib.font_manager" \
+    || die "matplotlib font cache"
+  mv "$work/mpl.tmp" "$work/mpl"
+fi
 
 if [ ! -s "$work/accel" ]; then
   accel=tcg

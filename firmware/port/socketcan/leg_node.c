@@ -1,16 +1,18 @@
 /*
  * leg_node.c - one Walknet leg node on a Linux SocketCAN interface (vcan0, can0, ...).
  *
- *   walknet-leg-node IFACE LEG [TICKS]     e.g.  walknet-leg-node vcan0 L2 1000
+ *   walknet-leg-node IFACE LEG [TICKS] [--no-filter]     e.g.  walknet-leg-node vcan0 L2 1000
  *
  * Runs the node layer (walknet/node.h) through a wn_port_t made of a raw CAN socket and
  * CLOCK_MONOTONIC, at the control period of the leg's config (10 ms). The kernel's
- * CAN_RAW_FILTER gets the node's acceptance list, as a board's hardware filter would.
+ * CAN_RAW_FILTER gets the node's acceptance list, as a board's hardware filter would
+ * (--no-filter leaves the socket open to every frame: the control case of the VM test's
+ * filter check, docs/socketcan.md). At the end one line on stdout gives the node's counters.
  * There is no plant here: the sensors are an ideal servo (the joint angles of a tick are
  * the targets of the last one, ground contact whenever the leg is in stance), enough to
  * watch the protocol with candump and to drive a leg from a body node on the same bus.
  * Exit codes: 0 done, 1 usage, 2 no CAN socket (e.g. a kernel without AF_CAN, errno 97),
- * 3 interface not found or not bindable.
+ * 3 interface not found or not bindable, 4 the kernel refused the filter.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -79,7 +81,7 @@ static int parse_leg(const char *s)
     return -1;
 }
 
-static int open_socket(const char *ifname, const wn_node_t *n, int *fd_out)
+static int open_socket(const char *ifname, const wn_node_t *n, int filter, int *fd_out)
 {
     struct can_filter filters[WN_NODE_ACCEPT_MAX];
     struct sockaddr_can addr;
@@ -95,7 +97,12 @@ static int open_socket(const char *ifname, const wn_node_t *n, int *fd_out)
         filters[i].can_id = n->accept[i];
         filters[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }
-    setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters, (socklen_t)(n->accept_count * sizeof filters[0]));
+    if (filter && setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters,
+                             (socklen_t)(n->accept_count * sizeof filters[0])) < 0) {
+        fprintf(stderr, "walknet-leg-node: CAN_RAW_FILTER: %s\n", strerror(errno));
+        close(fd);
+        return 4;
+    }
     memset(&ifr, 0, sizeof ifr);
     strncpy(ifr.ifr_name, ifname, IFNAMSIZ - 1);
     if (ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
@@ -125,10 +132,14 @@ int main(int argc, char **argv)
     wn_port_t port;
     struct timespec next;
     long ticks, k;
-    int leg, rc, i;
+    int leg, rc, i, filter = 1;
 
-    if (argc < 3 || (leg = parse_leg(argv[2])) < 0) {
-        fprintf(stderr, "usage: %s IFACE L1|L2|L3|R1|R2|R3 [TICKS]\n", argv[0]);
+    if (argc > 3 && strcmp(argv[argc - 1], "--no-filter") == 0) {
+        filter = 0;
+        argc--;
+    }
+    if (argc < 3 || argc > 4 || (leg = parse_leg(argv[2])) < 0) {
+        fprintf(stderr, "usage: %s IFACE L1|L2|L3|R1|R2|R3 [TICKS] [--no-filter]\n", argv[0]);
         return 1;
     }
     ticks = (argc > 3) ? strtol(argv[3], NULL, 10) : -1;
@@ -141,7 +152,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: leg %d is not a leg\n", argv[0], leg);
         return 1;
     }
-    rc = open_socket(argv[1], &node, &ctx.fd);
+    rc = open_socket(argv[1], &node, filter, &ctx.fd);
     if (rc != 0) {
         return rc;
     }
@@ -163,10 +174,13 @@ int main(int argc, char **argv)
         }
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
     }
-    printf("walknet-leg-node %s: %ld ticks, rx ok %u, filtered %u, drops %u/%u/%u/%u/%u, tx errors %u\n",
-           argv[2], ticks, (unsigned)node.rx_ok, (unsigned)node.filtered, (unsigned)node.drops[0],
+    /* drops in wn_drop_reason_t order: dlc/unknown_id/range/alive/own_id */
+    printf("walknet-leg-node %s: %ld ticks, rx ok %u, filtered %u, drops %u/%u/%u/%u/%u, tx errors %u, "
+           "overruns %u, stale events %u\n",
+           argv[2], k, (unsigned)node.rx_ok, (unsigned)node.filtered, (unsigned)node.drops[0],
            (unsigned)node.drops[1], (unsigned)node.drops[2], (unsigned)node.drops[3],
-           (unsigned)node.drops[4], (unsigned)node.tx_errors);
+           (unsigned)node.drops[4], (unsigned)node.tx_errors, (unsigned)node.overruns,
+           (unsigned)node.stale_events);
     close(ctx.fd);
     return 0;
 }
