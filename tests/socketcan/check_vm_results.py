@@ -100,15 +100,37 @@ def test_every_frame_decodes_within_its_signal_ranges(frames, db):
     assert senders == set(range(1, 8))  # six legs and the body
 
 
-def test_every_leg_state_of_every_tick_at_its_cycle_time(frames, db, walk):
-    cycle_ms = db.get_message_by_name("LEG_STATE_L1").cycle_time
+STARVED = 1.25
+"""The VM kept time if the nodes' ticks took at most this much longer than ticks x period."""
+
+
+def require_vm_kept_time(walk, db):
+    """The timing-dependent assertions need a VM that got its CPU: six nodes at 100 Hz under
+    emulation need about one host core. If the host could not give it (other load), the ticks
+    come late and bunched, BODY_COMMAND goes stale and the legs stand: that is the host's
+    doing, not the protocol's, so these assertions are skipped then, with the figures."""
+    cycle_s = db.get_message_by_name("LEG_STATE_L1").cycle_time / 1000.0
+    want = walk["ticks"] * cycle_s
+    if walk["legs_run_s"] > STARVED * want:
+        pytest.skip(f"VM starved by the host: {walk['ticks']} ticks took {walk['legs_run_s']:.2f} s, "
+                    f"not {want:.2f} s (see docs/socketcan.md, timing under emulation)")
+
+
+def test_every_leg_state_of_every_tick(frames, db, walk):
     for leg in LEGS:
         fid = protocol.leg_state_id(leg)
         mine = [m for m in frames if m.arbitration_id == fid]
         assert len(mine) == walk["ticks"], f"{leg}: {len(mine)} LEG_STATE frames for {walk['ticks']} ticks"
         alive = [db.decode_message(fid, m.data)["ALIVE"] for m in mine]
         assert all((b - a) % 16 == 1 for a, b in zip(alive, alive[1:])), f"{leg}: a LEG_STATE was lost"
-        dt_ms = np.diff([m.timestamp for m in mine]) * 1000.0
+
+
+def test_leg_state_at_its_cycle_time(frames, db, walk):
+    require_vm_kept_time(walk, db)
+    cycle_ms = db.get_message_by_name("LEG_STATE_L1").cycle_time
+    for leg in LEGS:
+        fid = protocol.leg_state_id(leg)
+        dt_ms = np.diff([m.timestamp for m in frames if m.arbitration_id == fid]) * 1000.0
         # The nodes sleep to absolute 10 ms deadlines, so a tick delayed by the emulated
         # machine is followed by a quick one: the median is the cycle, within a quarter of it.
         med = float(np.median(dt_ms))
@@ -155,6 +177,7 @@ def ideal_servo_steps(ticks: int, speed: float) -> dict[str, int]:
 
 
 def test_the_legs_walk_as_the_speed_predicts(frames, db, walk):
+    require_vm_kept_time(walk, db)
     predicted = ideal_servo_steps(walk["ticks"], walk["speed_mps"])
     for leg in LEGS:
         swing = swing_series(frames, db, leg)
@@ -203,11 +226,19 @@ def test_simulator_on_vcan_logs_what_the_lockstep_bus_logs():
         first = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
         pytest.fail(f"can.log differs at line {first + 1} ({len(la)} vs {len(lb)} lines): "
                     f"{la[first:first + 1]} vs {lb[first:first + 1]}")
-    # the same frames give the same walk: every gait measure agrees
-    skip = {"wall_time_s", "real_time_factor"}
-    for key in summaries["lockstep"]:
-        if key not in skip:
-            assert summaries["socketcan"].get(key) == summaries["lockstep"][key], key
+    # the same frames give the same walk: every gait measure agrees, and every other figure
+    gait = {"steps_per_leg", "swing_duration_s", "stance_duration_s", "duty_factor", "gait_fractions",
+            "tripod_coordination_strength", "phase_ipsilateral", "phase_contralateral",
+            "body_distance_m", "mean_body_speed_mps", "falls", "frames_on_bus", "node_counters"}
+    sk, lk = summaries["socketcan"], summaries["lockstep"]
+    # the fault layer (docs/faults.md) is the simulated bus's: none on the kernel bus, and the
+    # lockstep run injected nothing
+    assert sk.get("faults") is None and not (lk.get("faults") or {}).get("applied")
+    common = (set(sk) & set(lk)) - {"wall_time_s", "real_time_factor", "faults"}
+    assert gait <= common, gait - common
+    assert set(sk) ^ set(lk) <= {"faults"}, set(sk) ^ set(lk)
+    for key in sorted(common):
+        assert sk[key] == lk[key], key
 
 
 # --- check 4: walknet-sim sniff on the live traffic of check 1 -----------------------------
@@ -216,7 +247,30 @@ def test_sniff_decoded_the_live_traffic(frames, db):
     lines = (RESULTS / "sniff.txt").read_text().splitlines()
     assert (RESULTS / "sniff.err").read_text().strip().endswith(f"{len(frames)} frames, 0 not decodable")
     assert len(lines) == len(frames)
-    for line, m in zip(lines, frames):  # the same frames in the same order, decoded as the DBC says
-        expect, ok = format_frame(db, m)
+    # The same frames, each decoded as the DBC says. Matched by kernel timestamp (the two print
+    # it rounded differently: within 2 us) and text, not by position: with two CPUs the kernel
+    # can hand two frames sent within microseconds on different CPUs to two sockets in
+    # different orders (measured: 4 of 2180 lines), which a real bus's wire would serialise.
+    logged = sorted((m.timestamp, format_frame(db, m)) for m in frames)
+    sniffed = sorted((float(ln[1:ln.index(")")]), ln.split(") ", 1)[1]) for ln in lines)
+    for (ts_a, (expect, ok)), (ts_b, text) in zip(logged, sniffed):
         assert ok
-        assert line.split(") ", 1)[1] == expect.split(") ", 1)[1]
+        assert abs(ts_a - ts_b) < 2e-6 and text == expect.split(") ", 1)[1], (expect, text)
+
+
+# --- the project's SocketCAN pytest file, run inside the VM ---------------------------------
+
+def test_socketcan_pytest_file_ran_in_the_vm_without_skips():
+    import xml.etree.ElementTree as ET
+
+    p = RESULTS / "test_can_socketcan.xml"
+    if not p.exists():
+        pytest.fail(f"{p} missing: tests/protocol/test_can_socketcan.py did not run in the VM")
+    suite = ET.parse(p).getroot()
+    suite = suite if suite.tag == "testsuite" else suite.find("testsuite")
+    cases = {c.get("name"): c for c in suite.iter("testcase")}
+    assert int(suite.get("failures")) == 0 and int(suite.get("errors")) == 0, (RESULTS / "pytest_socketcan.out").read_text()
+    assert "test_leg_node_on_vcan" in cases and cases["test_leg_node_on_vcan"].find("skipped") is None
+    # the one that needs a kernel *without* AF_CAN is the only one allowed to skip there
+    skipped = {n for n, c in cases.items() if c.find("skipped") is not None}
+    assert skipped <= {"test_without_af_can_it_says_so"}, skipped
