@@ -141,20 +141,25 @@ static void test_filters_are_the_acceptance_list(void **st)
     unsigned n, b, k, banks;
     (void)st;
     for (n = 1; n <= 14; ++n) {
-        int seen[0x800];
+        int fifo_of[0x800]; /* -1 = not accepted, else the FIFO the id goes to */
+        unsigned pos = 0;
         setup_can(n);
-        banks = (n + 3u) / 4u;
+        banks = ((n + 1u) / 2u + 3u) / 4u + (n / 2u + 3u) / 4u; /* two halves, 4 ids a bank */
         assert_int_equal(reg(0x204), (1u << banks) - 1u); /* FM1R: list mode */
         assert_int_equal(reg(0x20C), 0u);                 /* FS1R: 16-bit */
-        assert_int_equal(reg(0x214), 0u);                 /* FFA1R: FIFO 0 */
         assert_int_equal(reg(0x21C), (1u << banks) - 1u); /* FA1R: just those banks */
-        memset(seen, 0, sizeof seen);
+        assert_int_equal(reg(0x214) & ~((1u << banks) - 1u), 0u);
+        for (k = 0; k < 0x800; ++k) {
+            fifo_of[k] = -1;
+        }
         for (b = 0; b < banks; ++b) {
             const uint32_t w[2] = {reg(0x240 + 8u * b), reg(0x244 + 8u * b)};
+            const int fifo = (reg(0x214) >> b) & 1u ? 1 : 0; /* FFA1R */
             for (k = 0; k < 4; ++k) {
                 const uint32_t h = (w[k / 2] >> (16u * (k % 2u))) & 0xFFFFu;
                 assert_int_equal(h & 0x1Fu, 0u); /* RTR = 0, IDE = 0, EXID = 0: standard data frames */
-                seen[h >> 5] = 1;
+                assert_true(fifo_of[h >> 5] == -1 || fifo_of[h >> 5] == fifo); /* one FIFO per id */
+                fifo_of[h >> 5] = fifo;
             }
         }
         for (k = 0; k < 0x800; ++k) {
@@ -163,7 +168,12 @@ static void test_filters_are_the_acceptance_list(void **st)
             for (i = 0; i < n; ++i) {
                 listed |= accept[i] == k;
             }
-            assert_int_equal(seen[k], listed); /* exactly the list: nothing more, nothing less */
+            assert_int_equal(fifo_of[k] >= 0, listed); /* exactly the list: nothing more, nothing less */
+            if (listed) {
+                /* ascending ids alternate FIFO 0, 1, 0, ...: a burst spreads over both */
+                assert_int_equal(fifo_of[k], (int)(pos & 1u));
+                pos++;
+            }
         }
     }
     setup_can(0);

@@ -30,27 +30,54 @@ static uint32_t filter16(uint32_t id)
     return (id & 0x7FFu) << 5;
 }
 
-static void load_filters(const uint32_t *accept, unsigned count)
+/* Load the ids list[0..n) into banks from *bank on, 4 per bank, assigned to fifo; an unused
+ * slot repeats the last id of the list, so no extra id is let in. */
+static void load_banks(const uint32_t *list, unsigned n, unsigned fifo, unsigned *bank, uint32_t *used,
+                       uint32_t *to_fifo1)
 {
-    const unsigned banks = (count + 3u) / 4u;
-    uint32_t used = 0u;
-    unsigned b, k;
-    CAN_FMR |= CAN_FMR_FINIT;
-    CAN_FA1R = 0u;
-    for (b = 0u; b < banks && b < CAN_FILTER_BANKS; ++b) {
+    unsigned i, k;
+    for (i = 0u; i < n && *bank < CAN_FILTER_BANKS; i += 4u, ++*bank) {
         uint32_t h[4];
         for (k = 0u; k < 4u; ++k) {
-            /* An unused slot repeats the last id of the list: no extra id is let in. */
-            const unsigned i = 4u * b + k;
-            h[k] = filter16(accept[(i < count) ? i : count - 1u]);
+            h[k] = filter16(list[(i + k < n) ? i + k : n - 1u]);
         }
-        CAN_FR1(b) = h[0] | h[1] << 16;
-        CAN_FR2(b) = h[2] | h[3] << 16;
-        used |= 1u << b;
+        CAN_FR1(*bank) = h[0] | h[1] << 16;
+        CAN_FR2(*bank) = h[2] | h[3] << 16;
+        *used |= 1u << *bank;
+        if (fifo) {
+            *to_fifo1 |= 1u << *bank;
+        }
     }
-    CAN_FM1R = used;  /* identifier list mode */
-    CAN_FS1R = 0u;    /* dual 16-bit scale */
-    CAN_FFA1R = 0u;   /* every bank to FIFO 0 */
+}
+
+/* The ids in ascending order go alternately to FIFO 0 and FIFO 1. Frames arrive in id order
+ * when the legs send at the same tick (arbitration), at most four per millisecond at
+ * 500 kbit/s: alternating puts at most three of any four consecutive ones in one FIFO, which
+ * the three mailboxes of a FIFO hold until the next drain. All in one FIFO overran it at every
+ * tick (found by the emulator, tests/board/test_board_walk.py). */
+static void load_filters(const uint32_t *accept, unsigned count)
+{
+    uint32_t sorted[4u * CAN_FILTER_BANKS], split[2][2u * CAN_FILTER_BANKS];
+    unsigned n[2] = {0u, 0u};
+    unsigned i, j, bank = 0u;
+    uint32_t used = 0u, to_fifo1 = 0u;
+    for (i = 0u; i < count; ++i) { /* insertion sort: at most 56 ids, once at boot */
+        const uint32_t id = accept[i];
+        for (j = i; j > 0u && sorted[j - 1u] > id; --j) {
+            sorted[j] = sorted[j - 1u];
+        }
+        sorted[j] = id;
+    }
+    for (i = 0u; i < count; ++i) {
+        split[i & 1u][n[i & 1u]++] = sorted[i];
+    }
+    CAN_FMR |= CAN_FMR_FINIT;
+    CAN_FA1R = 0u;
+    load_banks(split[0], n[0], 0u, &bank, &used, &to_fifo1);
+    load_banks(split[1], n[1], 1u, &bank, &used, &to_fifo1);
+    CAN_FM1R = used;      /* identifier list mode */
+    CAN_FS1R = 0u;        /* dual 16-bit scale */
+    CAN_FFA1R = to_fifo1; /* the second half of the banks to FIFO 1 */
     CAN_FA1R = used;
     CAN_FMR &= ~CAN_FMR_FINIT;
 }

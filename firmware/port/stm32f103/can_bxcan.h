@@ -11,8 +11,10 @@
  * with the lowest identifier goes first), automatic retransmission on (NART = 0),
  * automatic bus-off recovery (ABOM = 1), FIFOs not locked (RFLM = 0: an overrun keeps the
  * newest frames), and the acceptance filters loaded from the node's acceptance list in
- * 16-bit list mode (4 standard ids per bank, all to FIFO 0), so that the CPU never sees a
- * frame that the node does not need. Counters (saturating) go into BOARD_DIAGNOSTICS.
+ * 16-bit list mode (4 standard ids per bank; the ids in ascending order alternately to FIFO 0
+ * and FIFO 1, so that a tick's burst of LEG_STATE frames spreads over all six receive
+ * mailboxes), so that the CPU never sees a frame that the node does not need. Counters
+ * (saturating) go into BOARD_DIAGNOSTICS.
  */
 #ifndef WN_CAN_BXCAN_H
 #define WN_CAN_BXCAN_H
