@@ -129,3 +129,16 @@ def test_self_excitation_holds_a_wrong_state_and_cross_inhibition_ends_it():
     noisy = {k: osc.stalled_share(k, r, osc.TRAP_AMP, 30) for k in osc.KINDS}
     assert noisy["excitatory"] > 5 * noisy["mixed"]
     assert noisy["excitatory"] > 2 * clean["inhibitory"]   # the half centre's own both-off iteration
+
+
+def test_rectified_reading_orders_the_nets_by_running_the_excitatory_net_off_its_code():
+    # The family of readings --factorial finds in the paper's order (rectified units, late
+    # fed-back sensory units, the leg stopping at its end points) gets it because the
+    # excitatory net's unbounded self-excitation integrates a held sensor: noise-free it
+    # already steps much faster than the inhibitory net, unlike the paper's "nearly the same".
+    rect = replace(BASE, act="rect", sensors="fed", leg_stops=True, ticks=300)
+    clip = replace(rect, act="clip")
+    p_rect = {k: r["period"] for k, r in zip(osc.KINDS, osc.noise_tests(list(osc.KINDS), rect, [0.0], 1, 1))}
+    p_clip = {k: r["period"] for k, r in zip(osc.KINDS, osc.noise_tests(list(osc.KINDS), clip, [0.0], 1, 1))}
+    assert p_rect["excitatory"] < 0.75 * p_rect["inhibitory"]
+    assert p_clip["excitatory"] > 0.75 * p_clip["inhibitory"]   # within the code: nearly the same

@@ -393,6 +393,9 @@ def variants():
     combos += [("threshold units", replace(t, sensors="fed")), ("threshold units", replace(t, leg_stops=True)),
                ("threshold units", replace(t, coding="recoded")), ("threshold units", replace(t, table1=True)),
                ("threshold units", replace(t, ticks=200)), ("threshold units", replace(t, ticks=5000))]
+    rect = replace(b, act="rect", sensors="fed", leg_stops=True)   # the family --factorial finds in order
+    combos += [("rectified units", rect), ("rectified units", replace(rect, criterion="period")),
+               ("rectified units", replace(rect, noise="motorlines"))]
     combos += [("linear units", replace(b, act="linear", noise="motorlines")), ("linear units", lin),
                ("linear units", replace(lin, criterion="stuck")), ("linear units", replace(lin, ticks=200)),
                ("linear units", replace(lin, ticks=5000))]
@@ -508,7 +511,7 @@ def factorial(amps, groups, runs, log=print, partial=None):
         for ln in partial.read_text().splitlines():
             if ln.strip():
                 d = json.loads(ln)
-                if d.get("setup") == [list(map(float, amps)), groups, runs]:
+                if d.get("setup") == [list(map(float, amps)), groups, runs] and "periods" in d["rows"][0]:
                     done[d["sim"]] = d["rows"]
     n = int(np.prod([len(FACTORIAL[k]) for k in sim_axes]))
     for i, vals in enumerate(itertools.product(*(FACTORIAL[k] for k in sim_axes))):
@@ -521,6 +524,7 @@ def factorial(amps, groups, runs, log=print, partial=None):
                 nets = dict(zip(KINDS, res))
                 sim_rows.append({"reading": replace(r, criterion=crit).label(Reading()),
                                  "means": {k: nets[k]["summary"]["mean"] for k in KINDS},
+                                 "periods": {k: nets[k]["period"] for k in KINDS},
                                  "summaries": {k: nets[k]["summary"] for k in KINDS}, **judge(nets)})
             done[key] = sim_rows
             if partial is not None:
@@ -542,10 +546,12 @@ def factorial(amps, groups, runs, log=print, partial=None):
 def factorial_table(fa):
     def line(r):
         s = r["summaries"]
-        return [r["reading"]] + [fmt_th(s[k]) for k in KINDS] + [
+        per = " / ".join("-" if r.get("periods", {}).get(k) is None else f"{r['periods'][k]:.0f}" for k in KINDS)
+        return [r["reading"]] + [fmt_th(s[k]) for k in KINDS] + [per,
             "yes" if r["order_ok"] else ("means only" if r["order_of_means"] else "no"),
             f"{100 * r['rel_error']:.0f} %"]
-    hdr = ["reading", "inhibitory", "mixed", "excitatory", "order", "mean rel. error"]
+    hdr = ["reading", "inhibitory", "mixed", "excitatory", "noise-free period (inh / mixed / exc)", "order",
+           "mean rel. error"]
     md = [f"# Oscillators: every combination of the noise-test readings\n\n"
           f"{fa['n']} readings (" + " x ".join(f"{k} {len(v)}" for k, v in fa["axes"].items()) +
           f"), {fa['groups']} groups of {fa['runs_per_group']} runs; {fa['n_complete']} with a threshold for "
@@ -610,7 +616,7 @@ def tables(res):
               "mean ± sd over the groups. Baseline: " + ACTS["clip"] + "; noise " + NOISES["uniform"] +
               "; sensors = the leg's thresholds; integrator leg, 10-iteration stroke; " + CRITERIA["stall"] +
               "; 1000 iterations.\n\n")
-    rows = [["", "**paper**", "**0.25**", "**0.50**", "**0.76**", "yes", ""]]
+    rows = [["", "**paper**", "**0.25**", "**0.50**", "**0.76**", "\"nearly the same\"", "yes", ""]]
     for r in no["rows"]:
         n = r["nets"]
         cells = []
@@ -624,10 +630,12 @@ def tables(res):
         mark = " **(closest)**" if r["reading"] == no["closest"] else ""
         if r["reading"] == no["closest_ordered"] and r["reading"] != no["closest"]:
             mark = " **(closest in the paper's order)**"
-        rows.append([r["group"], r["reading"] + mark, *cells,
+        per = " / ".join("-" if n.get(k, {}).get("period") is None else f"{n[k]['period']:.0f}" for k in KINDS)
+        rows.append([r["group"], r["reading"] + mark, *cells, per,
                      ("yes" if r["order_ok"] else "no") if r["complete"] else "-",
                      f"{100 * r['rel_error']:.0f} %" if r["complete"] else "-"])
     md.append(md_table(["axis", "reading", "inhibitory (Fig 2)", "mixed (Table 1)", "excitatory (Fig 3a)",
+                        "noise-free period, iterations (inh / mixed / exc)",
                         "order inh < mixed < exc (resolved)", "mean rel. error"], rows))
     b = no["threshold_unit_bounds"]
     md.append("\nWorst-case bound with threshold units and noise bounded by ±a on each line (below it no run "
