@@ -272,6 +272,19 @@ class BxCan:
     # -- filters (24.7.4) ---------------------------------------------------------------------
     def filter_match(self, f: Frame) -> Optional[tuple[int, int]]:
         """(fifo, FMI) of the highest-priority matching filter, or None (frame dropped)."""
+        key = (self.fm1r, self.fs1r, self.ffa1r, self.fa1r, f.ir_word())
+        if self._match_key != key[:4] or self._match_fr != self.fr:
+            self._match_cache = {}
+            self._match_key, self._match_fr = key[:4], [list(b) for b in self.fr]
+        hit = self._match_cache.get(key[4], 0)
+        if hit == 0:
+            hit = self._match_cache[key[4]] = self._filter_match(f)
+        return hit
+
+    _match_key = None
+    _match_fr = None
+
+    def _filter_match(self, f: Frame) -> Optional[tuple[int, int]]:
         best = None  # (priority key, fifo, fmi)
         numbers = [0, 0]
         w32, w16 = f.ir_word(), f.filter16()

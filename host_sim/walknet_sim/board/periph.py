@@ -114,19 +114,17 @@ class Gpio:
         return self.mode(pin) & 3 != 0
 
     def idr(self) -> int:
-        v = 0
+        # per pin: output -> ODR level; driven from outside -> that level; input with
+        # pull (CNF = 10) -> the pull that ODR selects; floating/analog undriven -> 0
+        out_mask = pull_mask = 0
         for pin in range(16):
-            m = self.mode(pin)
-            if m & 3:                                   # output: the pin shows the driven level
-                level = (self.odr >> pin) & 1
-            elif (self.driven >> pin) & 1:              # the outside world drives the pin
-                level = (self.pins_in >> pin) & 1
-            elif m == 0x8:                              # input with pull-up/down (ODR selects)
-                level = (self.odr >> pin) & 1
-            else:                                       # floating or analog: reads as 0 here
-                level = 0
-            v |= level << pin
-        return v
+            m = ((self.crl if pin < 8 else self.crh) >> (4 * (pin % 8))) & 0xF
+            if m & 3:
+                out_mask |= 1 << pin
+            elif m == 0x8:
+                pull_mask |= 1 << pin
+        ext = self.driven & ~out_mask
+        return ((self.odr & out_mask) | (self.pins_in & ext) | (self.odr & pull_mask & ~ext & ~out_mask)) & 0xFFFF
 
     def drive(self, pin: int, level: int | None) -> None:
         """The outside world drives pin to level (0/1), or lets it float (None)."""
