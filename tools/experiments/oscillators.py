@@ -2,8 +2,11 @@
 """Experiment 1: the paper's state-net analysis (section 2, Figs 2, 3a, Table 1, the noise test).
 
     .venv/bin/python tools/experiments/oscillators.py [--out out/experiments/oscillators] [--quick]
+    .venv/bin/python tools/experiments/oscillators.py --factorial [--out DIR]   # minutes of CPU
 
-Writes DIR/results.json, DIR/table.md, DIR/training.png and DIR/noise.png.
+Writes DIR/results.json, DIR/table.md, DIR/training.png and DIR/noise.png (docs/experiments.md
+section 1 shows them); --factorial instead runs every combination of the noise-test readings
+into DIR/factorial.{json,md}.
 
 Part 1, training. The Delta rule of tools/train_state_net.py (walknet_sim.reference.state_net
 .train: per-pattern updates, learning rate 0.1, start weights uniform in [-1, 1]) on the paper's
@@ -32,9 +35,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import random
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,8 +62,8 @@ RS, PS, PEP, AEP = sn.RS, sn.PS, sn.PEP, sn.AEP
 
 # --------------------------------------------------------------------------- training
 
-def patterns(coding, sensory_trained=False):
-    """Input and target matrices (4 patterns x 4 units) in a coding."""
+def patterns(coding):
+    """Input and target matrices (4 patterns x 4 units, unit order RS PS PEP AEP) in a coding."""
     x = np.array([sn.code(p, coding) for p, _ in sn.PATTERNS], dtype=float)
     t = np.array([sn.code(q, coding) for _, q in sn.PATTERNS], dtype=float)
     return x, t
@@ -68,7 +72,6 @@ def patterns(coding, sensory_trained=False):
 def train_batch(coding, seed, epochs, lr=sn.LEARNING_RATE, train_sensory=False, start_range=1.0):
     """Batch Delta rule (one update per epoch from the summed gradient), the reading of
     "Delta rule" that is not per-pattern. Same start weights as sn.train for a seed."""
-    import random
     rng = random.Random(seed)
     units = [RS, PS, PEP, AEP] if train_sensory else [RS, PS]
     w = np.zeros((4, 4))
