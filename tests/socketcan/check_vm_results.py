@@ -65,7 +65,8 @@ def frames():
 
 def swing_series(frames, db, leg):
     fid = protocol.leg_state_id(leg)
-    return [db.decode_message(fid, m.data)["SWING"] for m in frames if m.arbitration_id == fid]
+    return [db.decode_message(fid, m.data, decode_choices=False)["SWING"] for m in frames
+            if m.arbitration_id == fid]
 
 
 def onsets(swing) -> int:
@@ -176,13 +177,27 @@ def ideal_servo_steps(ticks: int, speed: float) -> dict[str, int]:
     return {leg: onsets(swing[leg]) for leg in LEGS}
 
 
-def test_the_legs_walk_as_the_speed_predicts(frames, db, walk):
+def test_the_legs_walk_at_the_commanded_speed(frames, db, walk):
+    """SWING toggles, and in stance each foot moves back by the commanded speed per control
+    tick (ideal servo: FOOT_X of consecutive frames), which holds however the VM was scheduled."""
+    cycle_s = db.get_message_by_name("LEG_STATE_L1").cycle_time / 1000.0
+    for leg in LEGS:
+        fid = protocol.leg_state_id(leg)
+        sig = [db.decode_message(fid, m.data, decode_choices=False) for m in frames if m.arbitration_id == fid]
+        n = onsets([s["SWING"] for s in sig])
+        assert n >= 2, f"{leg}: SWING toggled {n} times"
+        v = [(a["FOOT_X"] - b["FOOT_X"]) / cycle_s for a, b in zip(sig, sig[1:])
+             if not a["SWING"] and not b["SWING"] and a["GROUND_CONTACT"] and b["GROUND_CONTACT"]]
+        assert len(v) > walk["ticks"] // 3, f"{leg}: {len(v)} stance ticks"
+        # FOOT_X has 0.1 mm resolution: 0.01 m/s per tick; the median must be the command
+        assert abs(float(np.median(v)) - walk["speed_mps"]) <= 0.005, f"{leg}: stance speed {np.median(v):.4f}"
+
+
+def test_steps_per_leg_as_in_lockstep(frames, db, walk):
     require_vm_kept_time(walk, db)
     predicted = ideal_servo_steps(walk["ticks"], walk["speed_mps"])
     for leg in LEGS:
-        swing = swing_series(frames, db, leg)
-        n = onsets(swing)
-        assert n >= 2, f"{leg}: SWING never toggled twice ({n} onsets)"
+        n = onsets(swing_series(frames, db, leg))
         # the nodes start a few ms apart and hear BODY_COMMAND at their own phase: one step slack
         assert abs(n - predicted[leg]) <= 1, f"{leg}: {n} steps on vcan0, {predicted[leg]} in lockstep"
     states = {}
