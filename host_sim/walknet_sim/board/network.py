@@ -170,7 +170,19 @@ class BoardNetwork:
             nb.make_out()
         self.sniffer.poll(None)
 
+    def flush(self) -> None:
+        """The end of a run: the wire finishes the frames the last tick sent (the boards are
+        not run any more), so that can.log holds every tick's frames as a host run's does."""
+        for m in range(self.ms + 1, self.ms + 11):
+            self.wire.window(m)
+        self.ms += 10
+        self.sniffer.poll(None)
+
     def close(self) -> None:
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
+        self.flush()
         self.gateway.shutdown()
         self.body.bus.shutdown()
         self.sniffer.close()
