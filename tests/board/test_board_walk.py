@@ -96,3 +96,38 @@ def test_emulated_boards_walk_like_the_host_build(tmp_path):
         c = board["node_counters"][leg]
         assert c["rx_overrun"] == 0 and c["resets"] == 0 and c["tx_ok"] > 250
     assert json.loads((tmp_path / "board" / "scenario.json").read_text())["firmware"]["backend"] == "board"
+
+
+def board_diag(net, leg, since=0):
+    fid = 0x60 | (LEGS.index(leg) + 1)
+    return [net.body.db.decode_message(fid, m.data, decode_choices=False)
+            for m in net.sniffer.frames[since:] if m.arbitration_id == fid]
+
+
+def test_bus_off_is_recovered_counted_and_the_leg_sends_again(fw):
+    with network.BoardNetwork(fw, channel="t-boff") as net:
+        standing(net, 10)
+        net.wire.inject_tx_errors("L1", 32)           # a broken transceiver: 32 x TEC += 8
+        standing(net, 2, 10)
+        cell = net.nodes["L1"].board.can
+        assert cell.stats["bus_off"] == 1
+        n0 = len(net.sniffer.frames)
+        standing(net, 100, 12)                        # ABOM recovers; past the board's 1 s report
+        assert not cell.boff and cell.tec < 96
+        assert [m.arbitration_id for m in net.sniffer.frames[n0:]].count(0x21) >= 95   # L1 is back
+        d = board_diag(net, "L1")
+        assert d and d[-1]["CAN_BUS_OFF"] == 1 and d[-1]["CAN_ERROR_PASSIVE"] >= 1
+        assert not board_diag(net, "L2")              # the others saw nothing to report
+
+
+def test_a_full_fifo_is_counted_by_the_driver(fw):
+    with network.BoardNetwork(fw, channel="t-ovr") as net:
+        standing(net, 10)
+        # a babbling outside node: 12 frames of one id back to back (about 4 end in every ms,
+        # all in the one FIFO that id is filtered to, 3 mailboxes deep)
+        net.outside.queue.extend(network.Frame(0x17, bytes([1, 0xB0, 4])) for _ in range(12))
+        standing(net, 100, 10)
+        for leg in LEGS:
+            assert net.nodes[leg].board.can.stats["rx_overrun"] >= 1, leg
+            d = board_diag(net, leg)
+            assert d and d[-1]["CAN_RX_OVERRUNS"] >= 1, leg
