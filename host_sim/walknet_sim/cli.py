@@ -137,6 +137,17 @@ def format_summary(s: dict) -> str:
         f"falls {s['falls']}, largest joint separation {1000 * s['max_joint_separation_m']:.1f} mm, "
         f"{s['frames_on_bus']} frames on the bus ({100 * s['bus_load_500k']:.1f} % of 500 kbit/s)",
     ]
+    fl = s.get("faults") or {}
+    if fl.get("applied"):  # faults.py: what was injected and what the legs counted
+        n = fl["nodes"]
+        legs = [v for k, v in n.items() if k != "BODY"]
+        lines.append("faults: " + " ".join(f["label"] for f in fl["applied"])
+                     + f"; frames lost to the nodes {sum(v['lost'] for v in n.values())}, "
+                     f"stale events {sum(v['stale'] for v in legs)}, ALIVE drops "
+                     f"{sum(v['alive_drops'] for v in legs)}, own-id conflicts "
+                     f"{sum(v['own_id_conflicts'] for v in legs)}, resets {sum(v['resets'] for v in legs)}; "
+                     f"busiest tick {100 * fl['bus']['max_tick_load']:.0f} % of 500 kbit/s, "
+                     f"{fl['bus']['saturated_ticks']} ticks saturated")
     if s.get("error"):
         lines.append(f"THE RUN FAILED: {s['error']} (logs up to the failure are kept)")
     return "\n".join(lines)

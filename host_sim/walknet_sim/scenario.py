@@ -35,8 +35,8 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     leg = "R2"
     t_s = 6.0
     duration_s = 0.4
-    fault_seed = 1            # seeds every random draw of the faults (faults.py)
-    [[fault]]                 # a fault on the bus or in a board (faults.py, docs/faults.md)
+    [[fault]]                 # a fault on the bus or in a board (faults.py, docs/faults.md);
+                              # its seed: the top-level key fault_seed = 1 (before any table)
     kind = "loss"             # loss | burst | delay | reset | silent | deaf | babble | rogue | bus_off
     p = 0.1
     [output]
@@ -226,7 +226,8 @@ def from_dict(data: dict[str, Any]) -> Scenario:
 
             sc.controller = controller.normalise(value)
         else:
-            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", *_TABLES]))
+            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", "fault",
+                                      "fault_seed", *_TABLES]))
             raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
     validate(sc)
     return sc

@@ -148,7 +148,8 @@ def test_the_shipped_scenarios_run(tmp_path):
     pictures the README points to."""
     from walknet_sim.simulation import run_scenario
 
-    files = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
+    files = sorted(f for f in (Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml")
+                   if not f.stem.startswith("faults_"))  # those: test_faults.py, docs/faults.md
     assert [f.stem for f in files] == ["fig7a_held_leg", "fig7b_same_x", "fig8_obstacle",
                                        "obstacle_left", "speed_sweep_slow"]
     for f in files:

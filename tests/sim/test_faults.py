@@ -345,3 +345,14 @@ def test_fault_windows_are_marked_in_gait_png(tmp_path):
     path = plots.plot_gait(tmp_path / "m")
     assert path.exists() and path.stat().st_size > 10_000
     assert math.isclose(summary["sim_time_s"], 2.0)
+
+
+def test_the_fault_scenarios_are_valid_and_cover_every_kind():
+    """scenarios/faults_*.toml (docs/faults.md's table; tools/experiment_faults.py runs them)."""
+    files = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("faults_*.toml"))
+    kinds = set()
+    for f in files:
+        sc = scenario.load(f)
+        assert sc.fault, f
+        kinds |= {x.kind for x in sc.fault}
+    assert kinds == set(faults.KINDS)
