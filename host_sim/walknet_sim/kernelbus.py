@@ -99,6 +99,8 @@ class LockstepBus:
             self.bus.shutdown()
 
     def __getattr__(self, name: str) -> Any:  # channel_info, state, filters ... of the real bus
+        if name == "bus":  # not set yet (a failed __init__): no recursion
+            raise AttributeError(name)
         return getattr(self.bus, name)
 
 

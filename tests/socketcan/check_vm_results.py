@@ -80,7 +80,7 @@ def test_vm_reported_success():
     host = load("host.json")
     assert host["accel"] in ("kvm", "tcg") and host["kernel"].startswith("vmlinuz-6.1.0-")
     vcan = (RESULTS / "vcan0.txt").read_text()
-    assert "vcan0" in vcan and "vcan" in vcan.split("vcan0", 1)[1]  # `ip -d link`: a vcan device
+    assert "vcan0" in vcan and "type 280" in vcan  # ARPHRD_CAN: a CAN interface
 
 
 # --- check 1: six leg nodes and a body node on vcan0 ----------------------------------------

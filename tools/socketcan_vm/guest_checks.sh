@@ -42,7 +42,8 @@ sim_pair() { # the same scenario on the kernel bus and on the lockstep bus, in p
     echo "lockstep exit $lr, socketcan exit $sr"
     [ $lr -eq 0 ] && [ $sr -eq 0 ]
 }
-ip -d link show vcan0 > "$RESULTS/vcan0.txt" 2>&1
+# the interface as the kernel has it (busybox-static is always there; 280 = ARPHRD_CAN)
+{ busybox ip link show vcan0; echo "type $(cat /sys/class/net/vcan0/type)"; } > "$RESULTS/vcan0.txt" 2>&1
 step walk "$PY" tools/socketcan_vm/walk_check.py  # alone: its timing is checked
 step sim sim_pair > "$RESULTS/sim.step" &
 sp=$!

@@ -11,14 +11,26 @@ lines). The assertions are made on the host (tests/socketcan/check_vm_results.py
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
-from walknet_sim.bus import BodyNode
-from walknet_sim.firmware import LEGS
+# The listeners start before this script's own (slow, under emulation) imports, so that the
+# sniffer's start-up overlaps them. Line-buffered candump, so that its log can be counted.
+_T_START = time.monotonic()
+_RES = Path(os.environ.get("RESULTS", "/dev/shm/results"))
+_IFACE = os.environ.get("WALKNET_CAN_IFACE", "vcan0")
+CANDUMP = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", _IFACE], stdout=open(_RES / "candump.log", "w"))
+SNIFF = subprocess.Popen([str(Path(os.environ["WALKNET_ROOT"]) / ".venv" / "bin" / "walknet-sim"), "sniff",
+                          "--interface", "socketcan", "--channel", _IFACE, "--timeout", "2"],
+                         stdout=open(_RES / "sniff.txt", "w"), stderr=open(_RES / "sniff.err", "w"))
 
-import guest_common as g
+from walknet_sim.bus import BodyNode  # noqa: E402
+from walknet_sim.firmware import LEGS  # noqa: E402
+
+import guest_common as g  # noqa: E402
 
 
 def main() -> int:
@@ -26,17 +38,13 @@ def main() -> int:
     ap.add_argument("--speed", type=float, default=0.12)
     ap.add_argument("--ticks", type=int, default=300)
     args = ap.parse_args()
-    t_start = time.monotonic()
+    t_start = _T_START
+    candump, sniff = CANDUMP, SNIFF
     body = BodyNode(g.open_bus())  # an rx_all socket too: it is one of the listeners counted below
-    # line-buffered, so that its log can be counted while it runs
-    candump = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", g.IFACE],
-                               stdout=open(g.RESULTS / "candump.log", "w"))
-    # the live decoder at the lowest priority: it must not take the legs' CPU; the kernel
-    # buffers what it has not read yet
-    sniff = subprocess.Popen(["nice", "-n", "19", str(g.VENV_BIN / "walknet-sim"), "sniff", "--interface", "socketcan",
-                              "--channel", g.IFACE, "--timeout", "2"],
-                             stdout=open(g.RESULTS / "sniff.txt", "w"), stderr=open(g.RESULTS / "sniff.err", "w"))
     listeners_s = g.wait_receivers(3)  # body + candump + sniff
+    # the live decoder now at the lowest priority: it must not take the legs' CPU (the kernel
+    # buffers what it has not read yet)
+    os.setpriority(os.PRIO_PROCESS, sniff.pid, 19)
     t_legs = time.monotonic()
     legs = {leg: g.leg_node(leg, args.ticks) for leg in LEGS}
     period = body.cmd_msg.cycle_time / 1000.0
