@@ -29,6 +29,10 @@ def test_host_with_board_io_and_boards_agree_on_can_log(tmp_path):
     first = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), None)
     assert first is None, f"can.log differs from line {first}: host {a[first]!r}, board {b[first]!r}"
     assert len(a) == len(b)
+    # the same frames from the same plant: the same walk, to the last digit
+    for key in ("steps_per_leg", "mean_swing_duration_s", "mean_stance_duration_s", "body_distance_m",
+                "duty_factor", "gait_fractions"):
+        assert host[key] == board[key], key
 
 
 def test_board_io_is_a_different_run_from_the_plain_host(tmp_path):

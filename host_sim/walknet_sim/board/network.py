@@ -15,8 +15,8 @@ it as it drives the host library. One control tick at sim time t (ms):
      sim time of the tick that sent it, where the Sniffer writes can.log;
   4. the output record: joint targets = the angle each servo turns to for its TIM4 pulse
      (no pulses = the servo is limp: the harness holds the measured angle); swing, contact,
-     foot x/z and PEP from the board's own LEG_STATE frame (what it tells the bus); AEP is
-     not on the bus: 0.
+     foot x/z and PEP from the LEG_STATE frame the board loaded into a mailbox in that tick
+     (what it tells the bus); AEP is not on the bus: 0.
 """
 from __future__ import annotations
 
@@ -84,6 +84,13 @@ class BoardLeg:
         for j in range(3):
             self.board.adc.counts[j] = self.page.counts_of(j, q16[j] / 65536.0)
         self.board.gpio[SWITCH_PORT].drive(SWITCH_PIN, 0 if contact else None)
+
+    def capture_tx(self) -> None:
+        """The LEG_STATE this tick loaded into a mailbox (before it reaches the bus)."""
+        cell = self.board.can
+        for mb in range(3):
+            if cell.tx_pending[mb]:
+                self.on_frame(cell.mailbox_frame(mb))
 
     def on_frame(self, f: Frame) -> None:
         if f.can_id == self._own_leg_state and len(f.data) == 8:
@@ -162,6 +169,8 @@ class BoardNetwork:
             for nb in self._in_order:
                 nb.board.run_until(m)
             if m == last:
+                for nb in self._in_order:
+                    nb.capture_tx()
                 self.body.maybe_send_command(now_ms, walk, speed)
                 self._take_outside()
             self.wire.window(m)
