@@ -88,7 +88,11 @@ def test_emulated_boards_walk_like_the_host_build(tmp_path):
     board = run_scenario(scenario.from_dict({**base, "firmware": {"backend": "board"}}), tmp_path / "board",
                          pictures=False)
     assert board["error"] is None and board["falls"] == 0
-    assert board["steps_per_leg"] == host["steps_per_leg"]
+    # the plain host library has exact sensors: the boards' 12-bit ADC and 1 us servo steps
+    # move the walk a little (same within a step per leg in 3 s; exactly the same as the
+    # host with board_io: test_board_compare.py)
+    assert all(abs(board["steps_per_leg"][leg] - host["steps_per_leg"][leg]) <= 1 for leg in LEGS)
+    assert sum(board["steps_per_leg"].values()) >= 18
     assert abs(board["mean_swing_duration_s"] - host["mean_swing_duration_s"]) <= 0.02
     assert abs(board["mean_stance_duration_s"] - host["mean_stance_duration_s"]) <= 0.03
     assert abs(board["body_distance_m"] - host["body_distance_m"]) <= 0.02
