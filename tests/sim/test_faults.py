@@ -195,8 +195,13 @@ def test_ten_percent_loss_walks_on_with_the_same_gait(tmp_path, v):
     assert base["falls"] == 0 and lossy["falls"] == 0
     m0, m1 = analysis.metrics_from_trace(s0, SETTLE_S), analysis.metrics_from_trace(s1, SETTLE_S)
     assert _dominant_gait(m1) == _dominant_gait(m0)
-    for pair, p0 in m0["phase_contralateral"].items():
-        assert _circ(m1["phase_contralateral"][pair]["phase"], p0["phase"]) <= 0.1, pair
+    # every contralateral phase within 0.1 of the lossless walk's, or of its left-right mirror
+    # (p -> 1 - p on all three pairs at once: the same coordination with the other side leading;
+    # at 0.12 m/s both are stable and a perturbation can pick either, see docs/faults.md)
+    pairs = m0["phase_contralateral"]
+    shift = min(max(_circ(m1["phase_contralateral"][k]["phase"], (1.0 - p["phase"]) % 1.0 if mirror else p["phase"])
+                    for k, p in pairs.items()) for mirror in (False, True))
+    assert shift <= 0.1, (m0["phase_contralateral"], m1["phase_contralateral"])
     assert lossy["body_distance_m"] == pytest.approx(base["body_distance_m"], rel=0.05)
 
 
