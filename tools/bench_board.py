@@ -8,7 +8,8 @@
       taken from the image's disassembly);
   board_flash_bytes / board_ram_bytes           walknet-leg.elf: text + data, data + bss;
   board_sim_real_time_factor                    simulated s per wall s of the default scenario
-      with six emulated boards (physics included), on this machine.
+      with six emulated boards (physics included), on this machine; _cpu: per CPU s of the
+      process (what one free core gives), with the load average at the time.
 
     .venv/bin/python tools/bench_board.py build/bench/board.json [--duration 10] [--count-s 3]
 (WALKNET_BUILD selects the build with the host library and build/.../stm32f103/.)
@@ -18,10 +19,12 @@ from __future__ import annotations
 import argparse
 import bisect
 import json
+import os
 import re
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from unicorn import UC_HOOK_BLOCK
@@ -82,16 +85,20 @@ def count_instructions(duration_s: float) -> list[int]:
     return per_tick[6 * 10:]  # leave out the first 10 ticks (boot, servos off)
 
 
-def real_time_factor(duration_s: float) -> tuple[float, dict]:
+def real_time_factor(duration_s: float) -> tuple[float, float, dict]:
+    """(wall-clock factor, CPU-time factor, summary): the second is what one free core gives,
+    the first what this (shared) machine gave."""
     sc = scenario.from_dict({"duration_s": duration_s, "firmware": {"backend": "board"},
                              "output": {"video": False}})
     with tempfile.TemporaryDirectory() as tmp:
         r = Run(sc, Path(tmp))
         try:
+            c0 = time.process_time()
             s = r.run()
+            cpu = time.process_time() - c0
         finally:
             r.plant.close()
-    return s["real_time_factor"], s
+    return s["real_time_factor"], s["sim_time_s"] / cpu, s
 
 
 def main(argv=None) -> int:
@@ -106,7 +113,8 @@ def main(argv=None) -> int:
         return 1
     flash, ram = sizes(elf)
     ticks = count_instructions(a.count_s)
-    rtf, s = real_time_factor(a.duration)
+    rtf, rtf_cpu, s = real_time_factor(a.duration)
+    load = os.getloadavg()[0]
     res = {
         "board_cm3_instructions_per_tick_mean": round(sum(ticks) / len(ticks), 1),
         "board_cm3_instructions_per_tick_max": max(ticks),
@@ -114,6 +122,8 @@ def main(argv=None) -> int:
         "board_flash_bytes": flash,
         "board_ram_bytes": ram,
         "board_sim_real_time_factor": round(rtf, 3),
+        "board_sim_real_time_factor_cpu": round(rtf_cpu, 3),   # sim s per CPU s of this process
+        "board_sim_load_average": round(load, 2),
         "board_sim_duration_s": a.duration,
         "board_sim_steps_per_leg": s.get("steps_per_leg"),
         "board_sim_falls": s.get("falls"),
