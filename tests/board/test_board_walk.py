@@ -135,3 +135,15 @@ def test_a_full_fifo_is_counted_by_the_driver(fw):
             assert net.nodes[leg].board.can.stats["rx_overrun"] >= 1, leg
             d = board_diag(net, leg)
             assert d and d[-1]["CAN_RX_OVERRUNS"] >= 1, leg
+
+
+def test_a_reset_board_boots_again_and_says_why(fw):
+    with network.BoardNetwork(fw, channel="t-pin") as net:
+        standing(net, 20)
+        net.nodes["L3"].reset(200)                  # the reset pin (faults.py's reset kind)
+        n0 = len(net.sniffer.frames)
+        standing(net, 110, 20)
+        ids = [m.arbitration_id for m in net.sniffer.frames[n0:]]
+        assert ids.count(0x23) >= 100                # L3's LEG_STATE again
+        d = board_diag(net, "L3", n0)
+        assert d and d[0]["RESET_CAUSE"] == 1        # "pin" (DBC value table)

@@ -112,6 +112,11 @@ class BoardLeg:
                 o[of["foot_z"].start] = int(s.foot_z)
                 o[of["pep_x"].start] = int(s.pep_x)
 
+    def reset(self, now_ms: int) -> None:
+        """The board's MCU restarts (the reset pin; firmware.LegNode.reset's counterpart): the
+        CPU from its reset vector, the peripherals reset, RAM kept; it boots at its next ms."""
+        self.board.system_reset("pin")
+
     # -- what the board reports (counters of the summary) ----------------------------------------
     @property
     def node(self):

@@ -221,14 +221,14 @@ class Board:
         self.pc = pc & ~1
 
     def system_reset(self, reason: str) -> None:
-        """A reset of the whole chip but its RAM: watchdog or SYSRESETREQ (RM0008 7.1)."""
+        """A reset of the whole chip but its RAM (RM0008 7.1): "IWDG", "SYSRESETREQ" or "pin"."""
         self.resets += 1
         self.reset_reasons.append((self.ms, reason))
         for m in (self.adc, self.iwdg, self.scs, self.can, *self.gpio.values()):
             m.reset()
         self.rcc.reset()
-        self.rcc.csr_flags |= (1 << 29) if reason == "IWDG" else (1 << 28)
-        self.rcc.csr_flags |= 1 << 26  # PINRSTF is set with every reset source
+        self.rcc.csr_flags |= {"IWDG": 1 << 29, "SYSRESETREQ": 1 << 28}.get(reason, 0)
+        self.rcc.csr_flags |= 1 << 26  # PINRSTF: the pin, and the pulse of every internal reset
         for base, size, _n in RAM_PAGES:
             self.uc.mem_write(base, b"\0" * size)
         self.cpu_reset()
