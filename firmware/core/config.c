@@ -59,6 +59,11 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     m->min_swing_ms = 100;
 
     c->r1_ipsi = WN_Q16_MILLI(-60);        /* -0.75 L */
+    /* Not in the paper: a leg does not start its return stroke while the leg in front swings
+     * either. Without it, a rule-2 pulse from the leg behind could start a middle leg's swing
+     * during its front neighbour's, and random starts at fast speed kept front and middle legs
+     * swinging together for seconds (docs/experiments.md, experiment 4). */
+    c->r1_rostral = WN_Q16_MILLI(-20);     /* -0.25 L */
     c->r2_ipsi = WN_Q16_MILLI(500);
     /* 0.4 and rule 3 between the middle legs too: with 0.25 and no middle-leg rule 3
      * (the public variants' choice) a same-x start at 0.16-0.18 m/s locked the front and
@@ -169,13 +174,14 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"movement.control_period_ms", 1, 100},
         {"movement.min_swing_ms", 0, 10000},
     };
-    const int32_t coord_v[] = {c->r1_ipsi, c->r2_ipsi, c->r2_contra, c->bp_tau_low_ms,
+    const int32_t coord_v[] = {c->r1_ipsi, c->r1_rostral, c->r2_ipsi, c->r2_contra, c->bp_tau_low_ms,
                                c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,
                                c->r3_ipsi_log_v, c->r3_contra, c->r3_contra_start,
                                c->r3_contra_v, c->r4_gain, c->r4_v, c->r4_max, c->v_ref,
                                c->pep_min_x, c->min_step, c->r3_width, c->v_min_log};
     static const wn_range_t coord_r[] = {
         {"coordination.r1_ipsi", -WN_Q16_INT(1), 0},         /* rule 1 inhibits: PEP back */
+        {"coordination.r1_rostral", -WN_Q16_INT(1), 0},
         {"coordination.r2_ipsi", 0, WN_Q16_INT(100)},        /* rule 2 excites: PEP forward */
         {"coordination.r2_contra", 0, WN_Q16_INT(100)},
         {"coordination.bp_tau_low_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},

@@ -6,6 +6,7 @@
  * entry (never heard, stale) has no influence. The sender's default PEP/AEP are the
  * common robot configuration, so the receiver uses its own defaults for them.
  *   1 ipsi, caudal sender:  while it swings / has no GC, PEP += r1_ipsi (< 0: back)
+ *     rostral sender (an addition to the paper): the same with r1_rostral
  *   2 ipsi caudal + contra: band-pass of GC * (foot_x - pep0), rectified, gated by GC,
  *                           times r2 -> PEP forward shortly after the sender's touchdown
  *   3 ipsi rostral + contra: zero while the sender is lifted; in its power stroke a ramp
@@ -139,6 +140,9 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
         s[2] = wn_add(s[2], rule3_contra(cfg, v, con));
     }
     if (ros != 0) {
+        if (ros->swing || !ros->ground_contact) {
+            s[0] = wn_add(s[0], p->r1_rostral);
+        }
         s[2] = wn_add(s[2], rule3_ipsi(cfg, v, ros));
         s[3] = rule4(cfg, v, ros);
     }

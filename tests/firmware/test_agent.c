@@ -247,6 +247,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.ground_search, AV_CFG_GROUND_SEARCH);
     SAME(c.movement.lowpass_tau_ms, AV_CFG_LOWPASS_TAU_MS);
     SAME(c.coordination.r1_ipsi, AV_CFG_R1_IPSI);
+    SAME(c.coordination.r1_rostral, AV_CFG_R1_ROSTRAL);
     SAME(c.coordination.r2_ipsi, AV_CFG_R2_IPSI);
     SAME(c.coordination.r2_contra, AV_CFG_R2_CONTRA);
     SAME(c.coordination.bp_tau_low_ms, AV_CFG_BP_TAU_LOW_MS);

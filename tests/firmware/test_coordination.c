@@ -89,8 +89,9 @@ static void test_neighbour_relations(void **state)
     assert_string_equal(wn_leg_name(WN_LEG_COUNT), "??");
 }
 
-/* Rule 1: L2 swinging moves L1's PEP back; L3 and R1 are not affected. */
-static void test_rule1_caudal_only(void **state)
+/* Rule 1: L2 swinging moves L1's PEP back (r1_ipsi, the paper's rostrally directed rule 1)
+ * and L3's (r1_rostral, the addition); R1, R2 and R3 are not affected. */
+static void test_rule1_neighbours_only(void **state)
 {
     wn_neighbour_table_t base, nb;
     wn_leg_id_t rx;
@@ -108,8 +109,11 @@ static void test_rule1_caudal_only(void **state)
         if (rx == WN_LEG_L1) {
             assert_true(pb < pa - MM(10));
             assert_true(b.c.shift[0] < 0);
+        } else if (rx == WN_LEG_L3) {
+            assert_int_equal(b.c.shift[0], b.cfg.coordination.r1_rostral);
+            assert_int_equal(a.c.shift[0], 0);
         } else if (rx != WN_LEG_L2) {
-            /* L3, R1, R2, R3: no rule 1 from L2 (rule 3/4 of L3 may change, not 1) */
+            /* R1, R2, R3: no rule 1 from L2 */
             assert_int_equal(b.c.shift[0], 0);
             assert_int_equal(a.c.shift[0], 0);
             if (rx == WN_LEG_R1 || rx == WN_LEG_R3) { /* L2 is no neighbour of theirs */
@@ -334,7 +338,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neighbour_relations),
-        cmocka_unit_test(test_rule1_caudal_only),
+        cmocka_unit_test(test_rule1_neighbours_only),
         cmocka_unit_test(test_rule2_pulse_after_touchdown),
         cmocka_unit_test(test_rule3_ipsi),
         cmocka_unit_test(test_rule3_speed_dependence),

@@ -45,6 +45,7 @@ static void test_config_matches_float_model(void **state)
         SAME(c.movement.pep_x, CV_CFG_PEP_X);
         SAME(c.movement.aep_x, CV_CFG_AEP_X);
         SAME(c.coordination.r1_ipsi, CV_CFG_R1_IPSI);
+        SAME(c.coordination.r1_rostral, CV_CFG_R1_ROSTRAL);
         SAME(c.coordination.r2_ipsi, CV_CFG_R2_IPSI);
         SAME(c.coordination.r2_contra, CV_CFG_R2_CONTRA);
         SAME(c.coordination.bp_tau_low_ms, CV_CFG_BP_TAU_LOW_MS);
@@ -138,14 +139,14 @@ static void test_against_float_model(void **state)
         assert_true(nonzero[2] >= MIN_TICKS);
         assert_true(count_flag(r, CV_F_R2_CONTRA) >= MIN_TICKS);
         assert_true(count_flag(r, CV_F_R3_CONTRA) >= MIN_TICKS);
+        /* rule 1 reaches every leg: from the caudal leg, or (r1_rostral) the rostral one */
+        assert_true(nonzero[0] >= MIN_TICKS);
+        assert_true(count_flag(r, CV_F_R1) >= MIN_TICKS);
         if (wn_leg_caudal(leg) != WN_LEG_COUNT) {
-            assert_true(nonzero[0] >= MIN_TICKS);
-            assert_true(count_flag(r, CV_F_R1) >= MIN_TICKS);
             assert_true(count_flag(r, CV_F_R2_IPSI) >= MIN_TICKS);
             assert_true(count_flag(r, CV_F_PEP_CLIP_LO) >= MIN_TICKS);
         } else {
-            assert_int_equal(nonzero[0], 0); /* a hind leg has no caudal neighbour */
-            assert_int_equal(count_flag(r, CV_F_R2_IPSI), 0);
+            assert_int_equal(count_flag(r, CV_F_R2_IPSI), 0); /* a hind leg has no caudal neighbour */
         }
         if (wn_leg_rostral(leg) != WN_LEG_COUNT) {
             assert_true(nonzero[3] >= MIN_TICKS);

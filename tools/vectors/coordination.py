@@ -113,6 +113,8 @@ def contributions(cfg, co, nb, v):
     f = 0
     if cau is not None and C.rule1(cfg, c["r1_ipsi"], cau) != 0.0:
         f |= F_R1
+    if ros is not None and C.rule1(cfg, c["r1_rostral"], ros) != 0.0:
+        f |= F_R1
     if cau is not None and C.rule2_output(c["r2_ipsi"], cau, co.bp_caudal.unit[5]) != 0.0:
         f |= F_R2_IPSI
     if con is not None and C.rule2_output(c["r2_contra"], con, co.bp_contra.unit[5]) != 0.0:

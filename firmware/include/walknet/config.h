@@ -48,6 +48,8 @@ typedef struct {
 /* Coordination mechanisms 1-4 (section 2, Fig 5, Fig 6). Shifts in m unless stated. */
 typedef struct {
     wn_q16_t r1_ipsi;          /* PEP shift while the caudal leg swings (< 0: backwards), m */
+    wn_q16_t r1_rostral;       /* the same while the rostral leg swings (an addition to the
+                                * paper, whose rule 1 acts rostrally only: docs/firmware.md), m */
     wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1 */
     wn_q16_t r2_contra;        /* the same from the contralateral leg of the segment, 1 */
     wn_q16_t bp_tau_low_ms;    /* band-pass (Fig 6): low-pass time constant 1/x_L, ms (Q16) */

@@ -30,6 +30,7 @@ def default_config(leg):
     L = 0.080
     coord = {
         "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
+        "r1_rostral": -0.020,       # 0.25 L back while the rostral leg swings (an addition)
         "r2_ipsi": 0.500,           # gain on the rectified band-pass output
         "r2_contra": 0.400,
         "bp_tau_low_ms": 40.0,

@@ -138,6 +138,7 @@ class Coordination:
             s[1] += rule2_output(c["r2_contra"], e_con, bp_con)
             s[2] += rule3_contra(cfg, v, e_con)
         if e_ros is not None:
+            s[0] += rule1(cfg, c["r1_rostral"], e_ros)  # an addition to the paper
             s[2] += rule3_ipsi(cfg, v, e_ros)
             s[3] += rule4(cfg, v, e_ros)
         self.shift = s
