@@ -19,9 +19,12 @@ Definitions (docs/experiments.md repeats them):
 - A hanging leg: a return stroke with ground contact (the foot is down but the leg still
   swings). hanging_swing_s is the longest such stretch of any leg.
 - Recovery from a perturbation (a held leg, Fig 7a): the reference is the held leg's
-  contralateral phase (phase of its lift-offs in its contralateral neighbour's cycle),
-  circular mean over its last PRE_STEPS (4) steps before the hold (at least 2, else over
-  the run's last third); coordination is back at
+  contralateral phase (phase of its lift-offs in its contralateral neighbour's cycle) in the
+  steady walk, its circular mean over the run's last third (after the release; at least 2
+  steps, else over its last PRE_STEPS (4) steps before the hold). Not the phase just before
+  the hold: at slow speed a walk from a random start is still drifting towards its steady
+  phase seconds later, and that drift is not the hold's doing. The phase before the hold is
+  reported beside it (pre_hold_phase). Coordination is back at
   the first lift-off of the held leg after the release from which every later step has that
   phase within PHASE_TOLERANCE cycles and no neighbour overlap starts (at least 2 such steps
   seen). recovery_steps counts the held leg's lift-offs after the release up to and including
@@ -114,16 +117,16 @@ def recovery_steps(series: GaitSeries, leg: str, t_hold: float, t_release: float
     k = np.searchsorted(tr, to, side="right") - 1
     inside = (k >= 0) & (k + 1 < tr.size)
     times = to[inside]
-    pre = phases[times < t_hold][-PRE_STEPS:]  # the walk just before the hold, not the start
-    if pre.size >= 2:
-        ref, _ = circular_mean(pre)
-        source = "before the hold"
-    else:
-        late = phases[times >= t[0] + (t[-1] - t[0]) * 2 / 3]
+    pre = phases[times < t_hold][-PRE_STEPS:]  # the walk just before the hold
+    late = phases[times >= max(t_release, t[0] + (t[-1] - t[0]) * 2 / 3)]
+    pre_phase, _ = circular_mean(pre)
+    if late.size >= 2:
         ref, _ = circular_mean(late)
         source = "last third of the run"
+    else:
+        ref, source = pre_phase, "before the hold"
     out: dict[str, Any] = {"leg": leg, "reference_phase": ref, "reference": source,
-                           "recovery_steps": None}
+                           "pre_hold_phase": pre_phase, "recovery_steps": None}
     if ref is None:
         return out
     ov_starts = np.array([s for s, _, _ in neighbour_overlaps(series) if s >= t_release])

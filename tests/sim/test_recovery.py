@@ -84,5 +84,25 @@ def test_recovery_steps_count_the_held_legs_steps_until_its_phase_is_back():
     sw[i] = row | late
     sw[i, hold0:release] = False
     r = rc.recovery_steps(an.series_from_swing(sw, DT), "R2", hold0 * DT, release * DT)
-    assert r["reference"] == "before the hold" and r["reference_phase"] == pytest.approx(0.5)
+    assert r["reference"] == "last third of the run" and r["reference_phase"] == pytest.approx(0.5)
+    assert r["pre_hold_phase"] == pytest.approx(0.5)
     assert r["recovery_steps"] == 3  # two late steps, the third is back at 0.5
+
+
+def test_the_reference_is_the_steady_walk_not_a_drift_before_the_hold():
+    """A walk still drifting towards its steady phase before the hold (a slow walk from a
+    random start) is back when it reaches the steady phase, not the drifting one."""
+    period, swing, _ = IDEAL_GAITS["tripod"]
+    sw = ideal("tripod", 16)
+    i = LEGS.index("R2")
+    row = np.zeros_like(sw[i])
+    for c in range(16):  # R2's phase drifts 0.8 -> 0.5 over the first cycles, then stays
+        shift = max(0, 30 - 10 * c)
+        start = c * period + shift  # R2 lifts half a cycle after L2 when shift = 0
+        row[start:start + swing] = True
+    sw[i] = row[:sw.shape[1]]
+    hold0, release = 4 * period + 60, 4 * period + 90
+    r = rc.recovery_steps(an.series_from_swing(sw, DT), "R2", hold0 * DT, release * DT)
+    assert r["reference_phase"] == pytest.approx(0.5)
+    assert r["pre_hold_phase"] > 0.55  # the drift the walk had before the hold
+    assert r["recovery_steps"] == 1
