@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """make experiments: all six experiments of docs/experiments.md into out/experiments/.
 
-    run_all.py [--quick] [--out DIR] [--workers N] [--only NAME,...]
+    run_all.py [--quick] [--out DIR] [--workers N] [--only NAME,...] [--docs]
 
 Each experiment is its own script (tools/experiments/<name>.py, with its sweep file
 <name>.toml or <name>.quick.toml); this runs them in order, prints each one's table and its
 wall time, and writes DIR/timing.json. A failing experiment is reported and the others run.
+--docs then puts the tables and figures into docs/experiments.md (docs_tables.py).
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=HERE.parents[1] / "out" / "experiments")
     ap.add_argument("--workers", type=int)
     ap.add_argument("--only", help="comma-separated experiment names")
+    ap.add_argument("--docs", action="store_true", help="copy tables and figures into docs/experiments.md")
     args = ap.parse_args()
     names = args.only.split(",") if args.only else list(ORDER)
     unknown = [n for n in names if n not in ORDER]
@@ -50,6 +52,8 @@ def main() -> int:
     (args.out / "timing.json").write_text(json.dumps({"quick": args.quick, "experiments": timing,
                                                       "total_wall_time_s": total}, indent=2) + "\n")
     print(f"experiments: {total} s in all; " + ", ".join(f"{k} {v['wall_time_s']} s" for k, v in timing.items()))
+    if args.docs:
+        subprocess.call([sys.executable, str(HERE / "docs_tables.py"), "--out", str(args.out)])
     if failed:
         print(f"FAILED: {', '.join(failed)}", file=sys.stderr)
     return 1 if failed else 0
