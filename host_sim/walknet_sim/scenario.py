@@ -233,16 +233,20 @@ def from_dict(data: dict[str, Any]) -> Scenario:
     return sc
 
 
-def load(path: str | Path) -> Scenario:
-    """Read a TOML scenario file; a syntax error or a bad key raises ScenarioError."""
+def read_toml(path: str | Path, what: str = "scenario", error: type = ScenarioError) -> dict[str, Any]:
+    """A TOML file as a dict; a missing file or a syntax error raises `error` saying so."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
-        raise ScenarioError(f"scenario file not found: {path}") from None
+        raise error(f"{what} file not found: {path}") from None
     except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"scenario file {path}: {e}") from None
-    return from_dict(data)
+        raise error(f"{what} file {path}: {e}") from None
+
+
+def load(path: str | Path) -> Scenario:
+    """Read a TOML scenario file; a syntax error or a bad key raises ScenarioError."""
+    return from_dict(read_toml(path))
 
 
 def validate(sc: Scenario) -> None:

@@ -44,7 +44,6 @@ import os
 import random
 import tempfile
 import time
-import tomllib
 import traceback
 from pathlib import Path
 from typing import Any, Iterable, Optional
@@ -166,14 +165,7 @@ class Sweep:
 
     @classmethod
     def load(cls, path: str | Path) -> "Sweep":
-        path = Path(path)
-        try:
-            spec = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise SweepError(f"sweep file not found: {path}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise SweepError(f"sweep file {path}: {e}") from None
-        return cls(spec, source=str(path))
+        return cls(scenario_mod.read_toml(path, "sweep", SweepError), source=str(path))
 
 
 def _describe(settings: dict) -> str:
