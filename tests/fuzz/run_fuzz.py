@@ -116,7 +116,9 @@ def main() -> int:
         doc = {"what": "libFuzzer harnesses of tests/fuzz/ (clang, -fsanitize=fuzzer,address,undefined)",
                "mode": {"seconds": a.seconds} if a.seconds is not None else {"runs": a.runs},
                "seed": a.seed, "cpus": os.cpu_count(),
-               "load_average_1min_after": round(os.getloadavg()[0], 2), "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
+               "load_average_1min_after": round(os.getloadavg()[0], 2),
+               "commit": subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
+                                        text=True, cwd=SEED_DIR).stdout.strip(), "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()),
                "harnesses": results}
         a.out.write_text(json.dumps(doc, indent=2) + "\n")
         print(f"fuzz report: {a.out}")
