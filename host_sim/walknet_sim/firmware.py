@@ -281,7 +281,7 @@ class LegNode:
 
     def counters(self) -> dict:
         n = self.node
-        return dict(self.drops(), filtered=int(n.filtered), rx_ok=int(n.rx_ok),
+        return dict(self.drops(), filtered=int(n.filtered), rx_ok=int(n.rx_ok), clipped=int(n.clipped),
                     stale_events=int(n.stale_events), overruns=int(n.overruns), tx_errors=int(n.tx_errors))
 
 

@@ -202,3 +202,17 @@ def test_malformed_frame_on_the_bus_is_counted_by_every_leg(fw):
         assert d["own_id" if leg == "R3" else "dlc"] == 1
     rogue.shutdown()
     r.net.close()
+
+
+def test_a_speed_above_the_supported_range_is_clipped_and_counted(fw):
+    """BODY_COMMAND carries up to 2 m/s; the legs take at most WN_SPEED_MAX and count every
+    command they clipped (summary.json's node_counters.<leg>.clipped)."""
+    top = fw.speed_range()[1]
+    ok = Run(fw, speed=0.12).run(12)
+    fast = Run(fw, speed=0.6).run(12)
+    for leg in LEGS:
+        assert ok.node(leg).counters()["clipped"] == 0
+        assert fast.node(leg).counters()["clipped"] >= 1
+        assert fast.node(leg).command[1] == pytest.approx(top, abs=1e-4)  # what the agent gets
+    ok.net.close()
+    fast.net.close()
