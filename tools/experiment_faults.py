@@ -111,10 +111,21 @@ def _detection(tables: list, leg: str, k0: int, k1: int | None) -> dict:
             "trusted_again_after_ticks": None if back is None else back - k1}
 
 
+def _firmware_id() -> str:
+    """The host library's content hash: a cached row of another firmware is not reused."""
+    import hashlib
+
+    from walknet_sim import paths
+
+    return hashlib.sha256(Path(paths.HOST_LIB).read_bytes()).hexdigest()[:16]
+
+
 def run_one(job: dict) -> dict:
-    """One run, or its row from an earlier call with the same job (row.json in its directory)."""
+    """One run, or its row from an earlier call with the same job and the same firmware
+    (row.json in its directory)."""
     out = Path(job["out"])
     cached = out / "row.json"
+    job = dict(job, firmware=_firmware_id())
     if cached.exists():
         row = json.loads(cached.read_text())
         if row.get("job") == json.loads(json.dumps(job)):
