@@ -19,7 +19,8 @@ With both tables every random sample is combined with every grid point. Every ru
 validated (scenario keys and the firmware's ranges, by name) before the first one starts.
 
 One row per run in DIR/results.parquet (pyarrow; pandas, polars and DuckDB read it) and
-DIR/results.csv: run_id (a hash of the run's full scenario), one column per swept key under
+DIR/results.csv: run_id (a hash of the run's full scenario and of the host library that ran
+it), firmware (that library's hash, as the worker saw it), one column per swept key under
 its dotted name, every numeric summary metric of `walknet-sim run` (lists and tables
 flattened with dots: "gait_fractions.tripod", "steps_per_leg.R2"), wall_time_s and error.
 A run that fails is a row with its error. The tables are rewritten after every finished run,
@@ -53,7 +54,7 @@ from .scenario import ScenarioError
 
 RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
-FIRST_COLUMNS = ("run_id", "error", "wall_time_s")
+FIRST_COLUMNS = ("run_id", "error", "wall_time_s", "firmware")
 SKIPPED_METRICS = ("speed_range_mps",)  # the same for every run: the firmware's constant
 
 
@@ -127,9 +128,20 @@ def scenario_dict(base: dict, settings: dict[str, Any]) -> dict:
     return data
 
 
-def run_id(data: dict) -> str:
-    """A run's identity: the hash of its whole scenario, so a changed base is a new run."""
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+def firmware_id() -> str:
+    """The host library's content hash (paths.HOST_LIB): which firmware a row comes from."""
+    from . import paths
+
+    try:
+        return hashlib.sha256(Path(paths.HOST_LIB).read_bytes()).hexdigest()[:16]
+    except FileNotFoundError:
+        return "no-library"
+
+
+def run_id(data: dict, firmware: str = "") -> str:
+    """A run's identity: the hash of its whole scenario and of the firmware that runs it, so
+    a changed base, or a rebuilt firmware, is a new run (its old row is not reused)."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":")) + firmware
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -146,6 +158,7 @@ class Sweep:
         self.runs: list[tuple[str, dict, dict]] = []
         seen = set()
         fw = None
+        self.firmware = firmware_id()
         for i, s in enumerate(self.settings):
             data = scenario_dict(base, s)
             try:
@@ -158,7 +171,7 @@ class Sweep:
                     controller.configs(fw, sc.controller)
             except ScenarioError as e:
                 raise SweepError(f"{source}, run {i} ({_describe(s)}): {e}") from None
-            rid = run_id(sc.to_dict())
+            rid = run_id(sc.to_dict(), self.firmware)
             if rid not in seen:
                 seen.add(rid)
                 self.runs.append((rid, s, data))
@@ -197,7 +210,7 @@ def run_one(rid: str, settings: dict, data: dict, keep_dir: Optional[str] = None
     a failure is a row with its error."""
     from .simulation import run_scenario
 
-    row: dict[str, Any] = {"run_id": rid, "error": None}
+    row: dict[str, Any] = {"run_id": rid, "error": None, "firmware": firmware_id()}
     row.update({k: v for k, v in settings.items()})
     t0 = time.perf_counter()
     try:

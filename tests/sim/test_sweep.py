@@ -135,3 +135,16 @@ def test_cli_sweep_refuses_a_bad_file_by_key(tmp_path: Path, capsys):
     assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o")]) == 2
     assert "start.mod" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_rebuilt_firmware_is_a_new_run_and_every_row_names_its_firmware(tmp_path, monkeypatch):
+    """Resuming must not reuse a row that another build of the firmware produced."""
+    from walknet_sim import sweep as sweep_mod
+
+    spec = {"base": SHORT, "grid": {"speed_mps": [0.1]}}
+    first = Sweep(spec)
+    (row,) = run_sweep(first, tmp_path, workers=1, progress=False)
+    assert row["firmware"] == sweep_mod.firmware_id() != "no-library"
+    monkeypatch.setattr(sweep_mod, "firmware_id", lambda: "another-build")
+    second = Sweep(spec)
+    assert second.runs[0][0] != first.runs[0][0]
