@@ -34,8 +34,8 @@ def main() -> int:
             print(f"docs_tables: no {table}: section {name} left as it is", file=sys.stderr)
             continue
         body = table.read_text().strip()
-        text = re.sub(rf"(<!-- table:{name} -->\n).*?(\n<!-- /table:{name} -->)",
-                      lambda m: m.group(1) + body + m.group(2), text, flags=re.S)
+        text = re.sub(rf"(<!-- table:{name} -->\n).*?(<!-- /table:{name} -->)",
+                      lambda m: m.group(1) + body + "\n" + m.group(2), text, flags=re.S)
         fig = args.out / name / f"{name}.png"
         if fig.exists():
             shutil.copyfile(fig, img / f"{name}.png")
