@@ -3,7 +3,7 @@
 
     bench_sweep.py OUT.json [--runs N] [--duration S] [--workers 1,2]
 
-The same sweep (N runs of the default scenario, S simulated seconds each, seeds 1..N, no
+The same sweep (N = 12 runs of the default scenario, S = 20 simulated seconds each, seeds 1..N, no
 pictures) on the local process pool with 1 and with 2 workers (and on a local Dask
 cluster of 2 workers), each into a fresh directory. Figures: simulated seconds per wall
 second in all and per worker, the speed-up from 1 to 2 workers, the cost of one run, and
@@ -42,8 +42,8 @@ def measure(runs: int, duration: float, workers: int, engine: str) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", type=Path)
-    ap.add_argument("--runs", type=int, default=8)
-    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--runs", type=int, default=12)
+    ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--workers", default="1,2")
     args = ap.parse_args()
     results = [measure(args.runs, args.duration, int(w), "local") for w in args.workers.split(",")]

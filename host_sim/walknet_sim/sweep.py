@@ -23,8 +23,9 @@ DIR/results.csv: run_id (a hash of the run's full scenario and of the host libra
 it), firmware (that library's hash, as the worker saw it), one column per swept key under
 its dotted name, every numeric summary metric of `walknet-sim run` (lists and tables
 flattened with dots: "gait_fractions.tripod", "steps_per_leg.R2"), wall_time_s and error.
-A run that fails is a row with its error. The tables are rewritten after every finished run,
-so an interrupted sweep keeps what it did; run again with the same --out and the runs already
+A run that fails is a row with its error. The tables are rewritten at most every 10 s while
+runs finish and at the end, also on Ctrl-C or a crash of the engine, so an interrupted sweep
+keeps what it did; run again with the same --out and the runs already
 in the table are skipped (--retry-failed runs the failed ones again).
 
 Engines: "local" (a process pool of --workers processes, default all cores) or "dask"
@@ -56,6 +57,8 @@ RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
 FIRST_COLUMNS = ("run_id", "error", "wall_time_s", "firmware")
 SKIPPED_METRICS = ("speed_range_mps",)  # the same for every run: the firmware's constant
+WRITE_EVERY_S = 10.0
+"""The tables are rewritten at most this often while runs finish, and at the end."""
 
 
 class SweepError(ScenarioError):
@@ -370,17 +373,23 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
             bar = None
     results = _local(todo, workers, keep_dir) if engine == "local" else _dask(todo, workers, scheduler, keep_dir)
     t0 = time.perf_counter()
+    written, unwritten = t0, 0
     try:
         for row in results:
             rows.append(row)
-            write_tables(out_dir, rows, sweep.keys)
+            unwritten += 1
+            # Rewriting the whole table costs more the longer it is: at most every
+            # WRITE_EVERY_S, so a crash loses no more than that of finished runs.
+            if time.perf_counter() - written >= WRITE_EVERY_S:
+                write_tables(out_dir, rows, sweep.keys)
+                written, unwritten = time.perf_counter(), 0
             if bar is not None:
                 bar.update(1)
-    finally:
+    finally:  # also on Ctrl-C or a failing engine: what finished is kept
         if bar is not None:
             bar.close()
-    if not todo and rows:
-        write_tables(out_dir, rows, sweep.keys)
+        if rows and (unwritten or not todo):
+            write_tables(out_dir, rows, sweep.keys)
     wall = time.perf_counter() - t0
     mine = [r for r in rows if r["run_id"] in wanted]
     failed = sum(1 for r in mine if r.get("error"))
