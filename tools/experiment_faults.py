@@ -34,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "host_sim"))
 
-from walknet_sim import analysis, protocol, scenario  # noqa: E402
+from walknet_sim import analysis, protocol  # noqa: E402
 from walknet_sim.firmware import LEGS  # noqa: E402
 
 SPEEDS = (0.05, 0.12, 0.25)
@@ -50,22 +50,9 @@ IPSI = {"L1": "L2", "L2": "L1", "L3": "L2", "R1": "R2", "R2": "R1", "R3": "R2"}
 # -- one run (in a worker process) -------------------------------------------------------------
 
 def _observe_run(data: dict, out: Path, pictures: bool) -> tuple[dict, list]:
-    from walknet_sim import plots
-    from walknet_sim.simulation import Run
+    from walknet_sim import faults, plots
 
-    r = Run(scenario.from_dict(data), out)
-    tables: list[dict] = []
-    inner = r.net.tick_q16
-
-    def observed(now_ms, *a, **k):
-        inner(now_ms, *a, **k)
-        tables.append({leg: nb.node.valid_neighbours() for leg, nb in r.net.nodes.items()})
-
-    r.net.tick_q16 = observed
-    try:
-        summary = r.run()
-    finally:
-        r.plant.close()
+    summary, tables = faults.observe_run(data, out)
     if pictures:
         plots.make_all(out, video=False)
     return summary, tables

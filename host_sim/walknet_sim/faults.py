@@ -390,3 +390,29 @@ def install(sc, net, fw, period_ms: int) -> Optional[FaultInjector]:
     if sc.bus.interface != "walknet-sim":
         return None
     return FaultInjector(list(sc.fault), sc.fault_seed, net, fw, period_ms, sc.bus.channel)
+
+
+def observe_run(data: dict[str, Any], out_dir) -> tuple[dict[str, Any], list[dict[str, set[str]]]]:
+    """Run a scenario (a dict, as in a scenario file) into out_dir and read after every tick
+    which neighbours each leg's firmware holds valid: (summary, per tick {leg: valid
+    neighbours}). It only observes, so the run is the one `walknet-sim run` makes; the fault
+    tests and tools/experiment_faults.py measure detection and rejoin ticks with it."""
+    from pathlib import Path
+
+    from .scenario import from_dict
+    from .simulation import Run
+
+    r = Run(from_dict(data), Path(out_dir))
+    tables: list[dict[str, set[str]]] = []
+    inner = r.net.tick_q16
+
+    def observed(now_ms, *a, **k):
+        inner(now_ms, *a, **k)
+        tables.append({leg: nb.node.valid_neighbours() for leg, nb in r.net.nodes.items()})
+
+    r.net.tick_q16 = observed
+    try:
+        summary = r.run()
+    finally:
+        r.plant.close()
+    return summary, tables

@@ -16,7 +16,6 @@ import pytest
 from walknet_sim import analysis, cli, faults, protocol, scenario, simbus
 from walknet_sim.bus import LegNetwork
 from walknet_sim.firmware import LEGS, Firmware
-from walknet_sim.simulation import Run
 
 PERIOD_MS = 10
 SETTLE_S = 3.0  # the start transient left out of the gait measures
@@ -26,19 +25,7 @@ OTHERS = [leg for leg in LEGS if leg != "R2"]
 def _run(tmp: Path, name: str, **data):
     """A run; returns (summary, GaitSeries, per tick: {leg: valid neighbours})."""
     data.setdefault("output", {"video": False})
-    r = Run(scenario.from_dict(data), tmp / name)
-    tables: list[dict[str, set[str]]] = []
-    inner = r.net.tick_q16
-
-    def observed(now_ms, *a, **k):
-        inner(now_ms, *a, **k)
-        tables.append({leg: nb.node.valid_neighbours() for leg, nb in r.net.nodes.items()})
-
-    r.net.tick_q16 = observed
-    try:
-        summary = r.run()
-    finally:
-        r.plant.close()
+    summary, tables = faults.observe_run(data, tmp / name)
     assert summary["error"] is None
     return summary, analysis.as_series(tmp / name), tables
 
