@@ -18,7 +18,9 @@ QEMU=${QEMU:-qemu-system-x86_64}
 BUSYBOX=${BUSYBOX:-/bin/busybox}
 VM_TIMEOUT=${VM_TIMEOUT:-420}
 command -v "$QEMU" >/dev/null || die "no $QEMU (Debian: apt-get install qemu-system-x86; tools/setup-debian.sh does)"
-[ -x "$BUSYBOX" ] && "$BUSYBOX" --list 2>/dev/null | grep -qx insmod \
+# grep without -q reads the whole list: with -q it can exit at "insmod" while busybox still
+# writes, and under pipefail busybox's SIGPIPE failed this check about 1 time in 10.
+[ -x "$BUSYBOX" ] && "$BUSYBOX" --list 2>/dev/null | grep -x insmod >/dev/null \
   || die "no static busybox at $BUSYBOX (Debian: apt-get install busybox-static)"
 file -L "$BUSYBOX" 2>/dev/null | grep -q "dynamically linked" && die "$BUSYBOX is dynamically linked (install busybox-static)"
 vmlinuz=$("$here/fetch_kernel.sh" "$work/kernel") || die "cannot get the Debian kernel package"
