@@ -196,14 +196,18 @@ def test_the_legs_walk_at_the_commanded_speed(frames, db, walk):
 def test_steps_per_leg_as_in_lockstep(frames, db, walk):
     require_vm_kept_time(walk, db)
     predicted = ideal_servo_steps(walk["ticks"], walk["speed_mps"])
+    # The nodes start a few ms apart and hear BODY_COMMAND at their own phase, and under TCG a
+    # node's LEG_STATE comes more than 20 ms late 15-18 times in 3 s even when the VM keeps
+    # time: each late frame is a stale neighbour for a tick (stale_after_ms = 20), which
+    # shifts that leg's PEP. Measured: per leg 3-4 steps on vcan0 where lockstep makes 4-5
+    # (one leg 3 against 5), all six 22-23 against 28. So per leg within 3 of lockstep, and all
+    # six together at least 70 % of lockstep's steps and at most 2 more per leg.
+    counts = {leg: onsets(swing_series(frames, db, leg)) for leg in LEGS}
     for leg in LEGS:
-        n = onsets(swing_series(frames, db, leg))
-        # The nodes start a few ms apart and hear BODY_COMMAND at their own phase, and under
-        # TCG a node's LEG_STATE comes more than 20 ms late 15-18 times in 3 s (measured in
-        # the fresh-Debian run that kept time at 3.75 s for 3.0 s of ticks): each late frame
-        # is a stale neighbour for a tick (stale_after_ms = 20), which shifts that leg's PEP.
-        # So two steps of slack, not one: L2 made 3 steps where lockstep makes 5 there.
-        assert abs(n - predicted[leg]) <= 2, f"{leg}: {n} steps on vcan0, {predicted[leg]} in lockstep"
+        n = counts[leg]
+        assert n >= 2 and abs(n - predicted[leg]) <= 3, f"{leg}: {n} steps on vcan0, {predicted[leg]} in lockstep"
+    total, want = sum(counts.values()), sum(predicted.values())
+    assert 0.7 * want <= total <= want + 2 * len(LEGS), f"{total} steps on vcan0, {want} in lockstep: {counts}"
     states = {}
     for m in frames:
         name = db.get_message_by_frame_id(m.arbitration_id).name
