@@ -216,7 +216,9 @@ class FaultInjector:
             self.by_kind[w.fault.kind].append(w)
         self.loss_rng = random.Random(f"walknet-faults:{seed}:loss")
         self.babble_rng = random.Random(f"walknet-faults:{seed}:babble")
-        self.arbiter = simbus.Arbiter(channel, period_ms, hooks=self)
+        # Without faults the arbiter runs with no hooks: arbitration and the bit budget stay,
+        # and no frame pays a Python call per receiver for a fault that is not there.
+        self.arbiter = simbus.Arbiter(channel, period_ms, hooks=self if self.windows else None)
         self.counts = {n: collections.Counter() for n in (*NODES, "BABBLE", "ROGUE")}
         self.carried = {leg: collections.Counter() for leg in LEGS}  # firmware counters before a reset
         self.tec: dict[str, int] = collections.Counter()
