@@ -81,3 +81,22 @@ def write(out: Path, name: str, results: dict, table: str, t0: float) -> None:
     (out / "table.md").write_text(table)
     print(table)
     print(f"{name}: {out / 'results.json'}, {out / 'table.md'} ({results['wall_time_s']} s)")
+
+
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg backend (experiments run without a display)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path: Path) -> None:
+    """Every experiment's figure: laid out, 110 dpi PNG, closed."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -71,9 +71,7 @@ def main() -> int:
 
 
 def _figure(results: dict, speeds: list[float], path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     S = results["speeds"]
     v = np.array(speeds)
@@ -114,9 +112,7 @@ def _figure(results: dict, speeds: list[float], path: Path) -> None:
     ax.set_title("Duty factor falls, tripod strength rises")
     ax.legend(fontsize=8)
     fig.suptitle("The gait against speed (mean ± sd over random starts; gait measures after 6 s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 if __name__ == "__main__":

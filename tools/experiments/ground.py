@@ -103,9 +103,7 @@ def main() -> int:
 
 
 def _figure(results: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     fig, ax = plt.subplots(figsize=(7.5, 4.0))
     for key, d in results["kinds"].items():
@@ -119,9 +117,7 @@ def _figure(results: dict, path: Path) -> None:
     ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8)
     ax.set_title("Ground: obstacles, steps, irregular ground at 0.12 m/s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 if __name__ == "__main__":

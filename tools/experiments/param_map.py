@@ -56,9 +56,7 @@ def main() -> int:
 
 
 def _figure(xs, ys, tcs, regular, falls, default, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, data, title, cmap in ((axes[0], tcs, "tripod coordination strength", "viridis"),
@@ -81,9 +79,7 @@ def _figure(xs, ys, tcs, regular, falls, default, path: Path) -> None:
         ax.set_title(title + " (red: the defaults)")
         fig.colorbar(im, ax=ax)
     fig.suptitle("Where contralateral coordination holds at 0.25 m/s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 if __name__ == "__main__":

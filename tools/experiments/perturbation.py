@@ -124,9 +124,7 @@ def main() -> int:
 
 
 def _figure(results: dict, ex: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     speeds = ex["speeds"]
     fig, axes = plt.subplots(1, len(speeds), figsize=(5.0 * len(speeds), 3.6), sharey=True)
@@ -144,9 +142,7 @@ def _figure(results: dict, ex: dict, path: Path) -> None:
     axes[0].set_ylabel("steps until coordinated (13 = never)")
     axes[-1].legend(fontsize=8, loc="upper right")
     fig.suptitle("A leg held in its power stroke (Fig 7a): steps until its coordination is back")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 if __name__ == "__main__":

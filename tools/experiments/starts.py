@@ -87,9 +87,7 @@ def main() -> int:
 
 
 def _figure(rows: list[dict], speeds: list[float], path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     fig, axes = plt.subplots(1, len(speeds), figsize=(4.2 * len(speeds), 3.4), sharey=True)
     axes = np.atleast_1d(axes)
@@ -103,9 +101,7 @@ def _figure(rows: list[dict], speeds: list[float], path: Path) -> None:
         ax.legend(loc="upper right", fontsize=8)
     axes[0].set_ylabel("starts")
     fig.suptitle("Starts from random leg positions (Fig 7b): steps until no neighbours swing together")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 if __name__ == "__main__":
