@@ -55,6 +55,7 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     m->height_gain = WN_Q16_INT(30);
     m->ground_search = WN_Q16_MILLI(20);
     m->lowpass_tau_ms = WN_Q16_INT(30);
+    m->max_lead = WN_Q16_MILLI(10);
     m->control_period_ms = 10;
     m->min_swing_ms = 100;
 
@@ -160,7 +161,7 @@ const char *wn_config_check(const wn_config_t *cfg)
     const char *bad;
     const int32_t move_v[] = {m->stance_height, m->pep_x, m->aep_x, m->swing_height,
                               m->swing_speed, m->height_gain, m->ground_search,
-                              m->lowpass_tau_ms, (int32_t)m->control_period_ms,
+                              m->lowpass_tau_ms, m->max_lead, (int32_t)m->control_period_ms,
                               (int32_t)m->min_swing_ms};
     static const wn_range_t move_r[] = {
         {"movement.stance_height", WN_Q16_MILLI(10), WN_Q16_MILLI(1000)},
@@ -171,6 +172,7 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"movement.height_gain", 0, WN_Q16_INT(1000)},
         {"movement.ground_search", 0, WN_Q16_MILLI(500)},
         {"movement.lowpass_tau_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
+        {"movement.max_lead", WN_Q16_MILLI(1), WN_Q16_INT(1)},
         {"movement.control_period_ms", 1, 100},
         {"movement.min_swing_ms", 0, 10000},
     };

@@ -246,6 +246,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.height_gain, AV_CFG_HEIGHT_GAIN);
     SAME(c.movement.ground_search, AV_CFG_GROUND_SEARCH);
     SAME(c.movement.lowpass_tau_ms, AV_CFG_LOWPASS_TAU_MS);
+    SAME(c.movement.max_lead, AV_CFG_MAX_LEAD);
     SAME(c.coordination.r1_ipsi, AV_CFG_R1_IPSI);
     SAME(c.coordination.r1_rostral, AV_CFG_R1_ROSTRAL);
     SAME(c.coordination.r2_ipsi, AV_CFG_R2_IPSI);

@@ -4,7 +4,8 @@
  * Power stroke: x moves back at v once the low-pass has settled, z is held at
  * -stance_height; v = 0 holds. Return stroke: lift, forward at the speed-independent
  * swing speed, never past the AEP, then lower towards -stance_height - ground_search.
- * A transition re-anchors the integrator to the measured foot.
+ * A transition re-anchors the integrator to the measured foot; in the power stroke the
+ * target never runs more than max_lead from it (a held leg does not wind it up).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -116,11 +117,38 @@ static void test_transition_reanchors(void **state)
     for (k = 0; k < 30; k++) {
         t = wn_leg_movement_step(&m, &cfg.movement, foot, 0, 0, 0, WN_Q16_ONE, MM(200), MM(40));
     }
-    assert_true(t.x < MM(-40));
+    assert_true(t.x < foot.x - MM(5));
     /* ... until the transition re-anchors it at the measured foot */
     t = wn_leg_movement_step(&m, &cfg.movement, foot, 1, 1, WN_Q16_ONE, 0, MM(200), MM(40));
     assert_true(wn_abs(t.x - foot.x) < MM(2)); /* one tick of swing from there */
     assert_true(t.z > foot.z); /* and lifting starts from there */
+}
+
+/* A held leg (Fig 7a): the power-stroke target stops max_lead behind the measured foot
+ * instead of integrating on for as long as the hold lasts, so that on release the leg
+ * goes on from where it is at the commanded speed instead of snapping back by v * hold. */
+static void test_held_power_stroke_does_not_wind_up(void **state)
+{
+    wn_leg_movement_t m;
+    const wn_vec2_t held = at(10, -110);
+    wn_vec2_t t = held, prev, foot;
+    int k;
+    (void)state;
+    wn_leg_movement_init(&m, t, 0);
+    for (k = 0; k < 100; k++) { /* 1 s at 0.2 m/s: 200 mm of commanded travel */
+        t = wn_leg_movement_step(&m, &cfg.movement, held, 0, 0, 0, WN_Q16_ONE, MM(200), MM(40));
+        assert_true(t.x >= held.x - cfg.movement.max_lead);
+    }
+    assert_int_equal(t.x, held.x - cfg.movement.max_lead);
+    /* released: the foot follows again, the target moves 2 mm a tick from where it was */
+    foot = held;
+    for (k = 0; k < 20; k++) {
+        prev = t;
+        foot.x = wn_sub(foot.x, MM(2));
+        t = wn_leg_movement_step(&m, &cfg.movement, foot, 0, 0, 0, WN_Q16_ONE, MM(200), MM(40));
+        assert_true(prev.x - t.x <= MM(2) + 2);
+        assert_true(t.x >= foot.x - cfg.movement.max_lead);
+    }
 }
 
 int main(void)
@@ -130,6 +158,7 @@ int main(void)
         cmocka_unit_test(test_return_stroke_lift_forward_lower),
         cmocka_unit_test(test_swing_speed_independent_of_v),
         cmocka_unit_test(test_transition_reanchors),
+        cmocka_unit_test(test_held_power_stroke_does_not_wind_up),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -55,6 +55,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.height_gain, MV_CFG_HEIGHT_GAIN);
     SAME(c.movement.ground_search, MV_CFG_GROUND_SEARCH);
     SAME(c.movement.lowpass_tau_ms, MV_CFG_LOWPASS_TAU_MS);
+    SAME(c.movement.max_lead, MV_CFG_MAX_LEAD);
 #undef SAME
     assert_int_equal(c.movement.control_period_ms, MV_CFG_CONTROL_PERIOD_MS);
 }

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from walknet_sim import analysis, scenario
@@ -174,6 +175,25 @@ def test_coordination_recovers_after_a_held_leg(tmp_path):
         assert m1["gait_fractions"][gait] == pytest.approx(m0["gait_fractions"][gait], abs=0.1), gait
     assert m1["phase_contralateral"]["R2/L2"]["phase"] == pytest.approx(
         m0["phase_contralateral"]["R2/L2"]["phase"], abs=0.1)
+
+
+def test_a_released_leg_goes_on_at_the_commanded_speed(tmp_path):
+    """A leg held for 1 s in its power stroke at 0.22 m/s: once free, its foot goes on from
+    where it was at about the commanded speed. Without the bound on the power-stroke target
+    (movement.max_lead) the target integrated on through the hold, 0.22 m behind the foot,
+    and the released leg struck back at about 0.6 m/s, past its PEP, whatever rule 1 said."""
+    v, t_hold, hold = 0.22, 8.45, 1.0
+    held, out = _run(tmp_path, "held", duration_s=11.0, speed_mps=v,
+                     perturbation=[{"leg": "L1", "t_s": t_hold, "duration_s": hold}])
+    assert held["falls"] == 0
+    s = analysis.as_series(out)
+    l1 = analysis.LEGS.index("L1")
+    k0, k1 = int(round((t_hold + hold) / s.dt)), int(round((t_hold + hold + 0.2) / s.dt))
+    assert not s.swing[l1, k0 - 5:k0].any(), "L1 should be in its power stroke at the release"
+    stance = ~s.swing[l1, k0:k1]
+    speed = -np.diff(s.foot_x[l1, k0:k1])[stance[1:]] / s.dt
+    assert speed.size > 5
+    assert speed.max() < 2.0 * v, f"released foot moved back at {speed.max():.2f} m/s"
 
 
 @pytest.mark.parametrize("terrain", [

@@ -83,7 +83,7 @@ def main(out):
     cfg_items = [("pep_x", m["pep_x"]), ("aep_x", m["aep_x"]), ("stance_height", m["stance_height"]),
                  ("swing_height", m["swing_height"]), ("swing_speed", m["swing_speed"]),
                  ("height_gain", m["height_gain"]), ("ground_search", m["ground_search"]),
-                 ("lowpass_tau_ms", m["lowpass_tau_ms"])]
+                 ("lowpass_tau_ms", m["lowpass_tau_ms"]), ("max_lead", m["max_lead"])]
     cfg_items += [(k2, c[k2]) for k2 in COORDINATION_PARAMS]
     for name, val in cfg_items:
         w(f"#define AV_CFG_{name.upper()} ({q16(val)})")

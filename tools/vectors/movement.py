@@ -10,7 +10,8 @@ RS/PS are not always 0/1 (ramps after a transition, partial values as a mixed ne
 gives them), the AEP moves during swings (rule 4), sometimes behind the swinging foot
 (lowering at once), the speed command walks through 0 (hold) and 0.03..0.25 m/s, and
 now and then a transition happens with the foot away from the target (a slip: the
-integrator must re-anchor). The config is reference/agent.py's default_config (checked
+integrator must re-anchor), and in some power strokes the foot is held for 0.4 s (the
+target must stop max_lead behind it). The config is reference/agent.py's default_config (checked
 against wn_config_default by test_agent.c and by the test that reads this header).
 Every input is rounded to Q16 and the float model is fed the rounded values.
 
@@ -67,6 +68,8 @@ def main(out):
         ground = -h - (0.015 if hole else 0.0)
         # the plant: the foot follows the target with a lag and stops at the ground
         fx = foot[0] + 0.5 * (target[0] - foot[0])
+        if not rs_state and cycle % 8 == 6 and 20 <= since < 60:
+            fx = foot[0]  # held (Fig 7a): the target may run only max_lead away
         fz = max(foot[1] + 0.5 * (target[1] - foot[1]), ground)
         gc = fz <= ground + 0.0005
         # the state switches (as the state net would, one tick later than the sensor)
@@ -114,7 +117,7 @@ def main(out):
     w(f"#define MV_LEG {LEG}\n#define MV_TICKS {TICKS}")
     w("/* the float model's config (Q16), checked against wn_config_default */")
     for name in ("stance_height", "pep_x", "aep_x", "swing_height", "swing_speed", "height_gain",
-                 "ground_search", "lowpass_tau_ms"):
+                 "ground_search", "lowpass_tau_ms", "max_lead"):
         w(f"#define MV_CFG_{name.upper()} ({q16(p[name])})")
     w(f"#define MV_CFG_CONTROL_PERIOD_MS {p['control_period_ms']}")
     w(f"#define MV_FOOT0_X ({q16(rows[0][0][0])})\n#define MV_FOOT0_Z ({q16(-h)})")

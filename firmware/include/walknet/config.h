@@ -41,6 +41,8 @@ typedef struct {
     wn_q16_t height_gain;     /* gain of the z position controller, 1/s */
     wn_q16_t ground_search;   /* how far below stance level a swing may search for ground, m */
     wn_q16_t lowpass_tau_ms;  /* low-pass of the state output before it becomes a velocity, ms (Q16) */
+    wn_q16_t max_lead;        /* power stroke: the target runs at most this far from the
+                               * measured foot (anti-windup of the Fig 2 integrator), m */
     uint16_t control_period_ms; /* dt of one step, integer ms */
     uint16_t min_swing_ms;    /* a return stroke lasts at least this long (no end at lift-off), ms */
 } wn_movement_params_t;

@@ -70,6 +70,7 @@ def default_config(leg):
             "height_gain": 30.0,
             "ground_search": 0.020,
             "lowpass_tau_ms": 30.0,
+            "max_lead": 0.010,
             "control_period_ms": 10,
             "min_swing_ms": 100,
         },
