@@ -5,8 +5,8 @@
 the normal coordination is regained immediately at the end of the perturbation." Every leg
 is held for several durations at several points of its power stroke, at a slow and a fast
 speed; recovery_steps (recovery.py) counts the held leg's steps after the release until its
-contralateral phase is back within 0.1 of its value before the hold and no neighbours swing
-together. Writes results.json, table.md, perturbation.png and the worst case's run directory
+contralateral phase stays within 0.1 of its steady value (the run's last third) and no
+neighbours swing together any more. Writes results.json, table.md, perturbation.png and the worst case's run directory
 (with gait.png) under worst/.
 """
 from __future__ import annotations
