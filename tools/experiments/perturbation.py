@@ -6,8 +6,8 @@ the normal coordination is regained immediately at the end of the perturbation."
 is held for several durations at several points of its power stroke, at a slow and a fast
 speed; recovery_steps (recovery.py) counts the held leg's steps after the release until its
 contralateral phase stays within 0.1 of its steady value (the run's last third) and no
-neighbours swing together any more. Writes results.json, table.md, perturbation.png and the worst case's run directory
-(with gait.png) under worst/.
+neighbours swing together any more. Writes results.json, table.md, perturbation.png and the
+worst case's run directory (with gait.png) under worst/.
 """
 from __future__ import annotations
 
