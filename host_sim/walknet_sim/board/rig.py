@@ -11,9 +11,11 @@ ahead of wall time (it sleeps until the wall clock reaches the next ms) and reco
 behind it falls (behind_s, behind_max_s) when the emulation is slower than real time; the
 client's timeouts (ISO-TP N_Bs, UDS P2) then see the boards answer that much later.
 An outside frame joins the wire at the emulated ms of its python-can timestamp (the wall
-time it was sent, on the rig's clock), never earlier: while the rig is behind, the frames a
-client sent 20 ms apart stay 20 ms apart on the wire instead of arriving as one burst that
-no real bus would carry. Every FIFO overrun is recorded with the frame it lost and the
+time it was sent, on the rig's clock) less the rig's lag at that moment, never earlier: while
+the rig is behind, the frames a client sent 20 ms apart stay 20 ms apart on the wire instead
+of arriving as one burst that no real bus would carry, and a client's answer comes as soon
+after the board's frame as the client took, not that plus the lag (a tester that seems
+silent for seconds would run out the bootloader's S3 timer in the middle of an update). Every FIFO overrun is recorded with the frame it lost and the
 frames in the FIFOs (overruns), so a test that finds one can say which frames met.
 
 The legs' sensors are those of a standing robot: joint angles (0, 0.3, -1.2) rad through each
@@ -76,6 +78,7 @@ class BoardRig:
         self._thread: Optional[threading.Thread] = None
         self.error: Optional[BaseException] = None
         self._pending: collections.deque = collections.deque()   # (due ms, Frame) not on the wire yet
+        self._last_due = 0                      # due ms of the last outside frame
         self._t0_epoch = time.time()            # wall time (python-can's timestamps) of ms 0
         self.overruns: list[tuple] = []    # (ms, leg, pc, lost frame ids, FIFO frame ids)
         self._ovr = {leg: 0 for leg in self.legs}
@@ -97,7 +100,13 @@ class BoardRig:
                 if msg is None:
                     break
                 if not msg.is_error_frame:
-                    due = int((msg.timestamp - self._t0_epoch) * 1000.0) if msg.timestamp else m
+                    # the wall time it was sent, less the rig's lag: the client answered frames
+                    # that reached it that much late, so on the boards' clock it answered that
+                    # much earlier (else a lag of seconds would pass as a silent tester and run
+                    # out the bootloader's S3 timer mid-update)
+                    due = (int((msg.timestamp - self._t0_epoch) * 1000.0) - int(self.behind_s * 1000.0)
+                           if msg.timestamp else m)
+                    due = self._last_due = max(due, self._last_due)   # the order they were sent
                     self._pending.append((due, Frame(msg.arbitration_id, bytes(msg.data[:msg.dlc]),
                                                      msg.is_extended_id, msg.is_remote_frame)))
             while self._pending and self._pending[0][0] <= m:
