@@ -64,6 +64,16 @@ static int update_try(rig_t *r, const uint8_t *img, uint32_t len, uint16_t block
     return 0;
 }
 
+/* Programming session, unlocked, erased for v2 and a download of LEN bytes open: where the
+ * tests that send blocks by hand begin. */
+static void open_download(rig_t *r, uint8_t *resp)
+{
+    programming(r);
+    unlock(r);
+    assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
+    assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+}
+
 static void power_on(rig_t *r)
 {
     r->ff.dead = 0u;
@@ -102,10 +112,7 @@ static void test_repeated_block_written_once(void **state)
     unsigned programs;
     rig_t *r = with_v1();
     (void)state;
-    programming(r);
-    unlock(r);
-    assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
-    assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+    open_download(r, resp);
     assert_int_equal(transfer(r, 1u, v2, 1024u, resp), 2);
     programs = r->programs;
     /* the response was lost, the tester sends block 1 again */
@@ -181,10 +188,7 @@ static void test_session_end_abandons_download(void **state)
     (void)state;
     for (how = 0; how < 2; ++how) {
         rig_t *r = with_v1();
-        programming(r);
-        unlock(r);
-        assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
-        assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+        open_download(r, resp);
         assert_int_equal(transfer(r, 1u, v2, 1024u, resp), 2);
         if (how == 0) {
             assert_int_equal(uds(r, def, 2u, resp), 6);
@@ -216,10 +220,7 @@ static void test_wrong_content_never_valid(void **state)
     /* one byte changed in transit: the CRC says so, the state stays unconfirmed */
     memcpy(bad, v2, LEN);
     bad[2000] ^= 0x40u;
-    programming(r);
-    unlock(r);
-    assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
-    assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+    open_download(r, resp);
     assert_int_equal(transfer(r, 1u, bad, 1024u, resp), 2);
     assert_int_equal(transfer(r, 2u, &bad[1024], 1024u, resp), 2);
     assert_int_equal(transfer(r, 3u, &bad[2048], LEN - 2048u, resp), 2);
@@ -232,10 +233,7 @@ static void test_wrong_content_never_valid(void **state)
     assert_int_equal(rig_boot(r), WN_BOOT_STAY);
     /* another sealed image than announced at erase (same length, right CRC of its own) */
     make_image(bad, LEN, T_HW, 0x090000u, 99u, 0xFFFFFFFFu);
-    programming(r);
-    unlock(r);
-    assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
-    assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+    open_download(r, resp);
     assert_int_equal(transfer(r, 1u, bad, 1024u, resp), 2);
     assert_int_equal(transfer(r, 2u, &bad[1024], 1024u, resp), 2);
     assert_int_equal(transfer(r, 3u, &bad[2048], LEN - 2048u, resp), 2);
@@ -254,10 +252,7 @@ static void test_flash_error_is_0x72(void **state)
     uint8_t resp[64];
     rig_t *r = with_v1();
     (void)state;
-    programming(r);
-    unlock(r);
-    assert_int_equal(erase_for(r, T_NODE, v2, resp), 4);
-    assert_int_equal(request_download(r, WN_APP_BASE, LEN, resp), 4);
+    open_download(r, resp);
     /* a half-word of block 2 is not erased (a bad cell): PGERR -> 0x72, the download is over */
     assert_int_equal(r->inner.program(r->inner.ctx, WN_APP_BASE + 1024u + 100u, (const uint8_t *)"\x12\x34", 2u),
                      WN_FLASH_OK);
