@@ -3,13 +3,14 @@ after power-on the bootloader still answers, the application is reported invalid
 starts (no heartbeat, the leg stays in its bootloader), and a second walknet-flash write
 succeeds. The host leg's flash model cuts the power at the (n + 1)-th flash operation (an erase
 of one page or a program of one half-word, boot_host.h): a cut erase leaves its page half
-erased, a cut program leaves its half-word unwritten."""
+erased, a cut program leaves its half-word unwritten. A session lost half-way (the leg reset,
+or its S3 timer run out) is started again by walknet-flash itself."""
 import time
 
 import pytest
 
-from walknet_sim.flash import image
-from walknet_sim.flash.client import Bus, FlashError, HeartbeatWatch
+from walknet_sim.flash import cli, image
+from walknet_sim.flash.client import RESTART_WAIT_S, Bus, FlashError, HeartbeatWatch
 
 from flashkit import C, as_flashed, client, flash
 
@@ -102,3 +103,77 @@ def test_client_killed_mid_transfer(rig, new_image_file):
             info = lc.info()
     assert info.running == C.WN_UDS_RUNNING_BOOTLOADER and info.app_status != C.WN_IMAGE_OK
     second_write_succeeds(rig, new_image_file, raw)
+
+
+def _reset_once_after_block(rig, how):
+    """after_block for _write_one: after block 2 of the first attempt only, the leg loses its
+    session: reset (powered again while alive) or its S3 timer runs out (the tester silent)."""
+    fired = []
+
+    def after_block(k, done):
+        if k == 2 and not fired:
+            fired.append(k)
+            if how == "reset":
+                rig.power_on(LEG)
+            else:
+                time.sleep(C.WN_UDS_S3_MS / 1000 + 0.4)
+    return after_block, fired
+
+
+@pytest.mark.parametrize("how", ["reset", "s3"])
+def test_lost_session_update_started_again(rig, bus, new_image_file, capsys, how):
+    """The leg loses the session in the middle of the download (reset, or 5 s without a request):
+    its bootloader answers the next block with NOT_SUPPORTED_IN_SESSION; walknet-flash starts
+    the update again from the identity check, and the image in flash is exact."""
+    raw = new_image_file.read_bytes()
+    after_block, fired = _reset_once_after_block(rig, how)
+    why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False, after_block=after_block)
+    out = capsys.readouterr().out
+    assert fired and why == "", why
+    assert (f"{LEG}: the leg lost the session (transfer data block 3 (counter 0x03, offset "
+            f"{2 * C.WN_UDS_TRANSFER_DATA_BYTES}): refused with NOT_SUPPORTED_IN_SESSION (0x7F))") in out
+    assert "attempt 2 of 2" in out
+    assert rig.app_region(LEG, len(raw)) == as_flashed(raw)
+    assert rig.wait_until(lambda: rig.mode(LEG) == "application")
+
+
+def test_lost_session_with_one_attempt_is_a_failure(rig, bus, new_image_file):
+    """--attempts 1: the same reset ends the leg's update with the step and the NRC; the leg
+    stays in its bootloader with its image invalid (the next write completes it)."""
+    after_block, _ = _reset_once_after_block(rig, "reset")
+    why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False, after_block=after_block, attempts=1)
+    assert why.startswith("transfer data block 3") and "NOT_SUPPORTED_IN_SESSION (0x7F)" in why
+    with client(bus, LEG) as lc:
+        info = lc.info()
+    assert info.running == C.WN_UDS_RUNNING_BOOTLOADER and info.app_status != C.WN_IMAGE_OK
+
+
+def test_leg_that_does_not_answer_again_is_a_failure(rig, bus, new_image_file):
+    """The power is cut in the middle of the download and does not come back: the tool waits
+    RESTART_WAIT_S for the leg and then reports it failed, saying so."""
+    def after_block(k, done):
+        if k == 2:
+            rig.cut_power_after(LEG, 0)
+    t0 = time.monotonic()
+    why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False, after_block=after_block)
+    assert why.startswith("transfer data block 3") and "no response" in why
+    assert f"the leg did not answer again within {RESTART_WAIT_S:g} s" in why
+    assert time.monotonic() - t0 >= RESTART_WAIT_S
+    assert rig.mode(LEG) == "dead"
+
+
+def test_refusal_is_not_started_again(rig, bus, new_image_file, capsys):
+    """A refusal before the erase (here: security locked out by wrong keys) is final: one
+    attempt, the NRC named, nothing erased, the old application running again."""
+    with client(bus, LEG) as lc:
+        lc.programming_session()
+        for _ in range(C.WN_UDS_SA_MAX_ATTEMPTS):
+            lc.client.request_seed(1)
+            try:
+                lc._do("send key", lc.client.send_key, 2, b"\0\0\0\0")
+            except FlashError:
+                pass
+    why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False)
+    assert why == "security access: refused with TIME_DELAY_NOT_EXPIRED (0x37)"
+    assert "lost the session" not in capsys.readouterr().out
+    assert rig.wait_until(lambda: rig.mode(LEG) == "application")

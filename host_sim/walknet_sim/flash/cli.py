@@ -19,7 +19,8 @@ from typing import Optional
 import can
 
 from .. import protocol
-from .client import TESTER_MARGIN_S, Bus, FlashError, LegClient, StandCommander, leg_name, version_str
+from .client import RESTART_WAIT_S, TESTER_MARGIN_S, UPDATE_ATTEMPTS, Bus, FlashError, LegClient, \
+    StandCommander, leg_name, session_lost, version_str
 from .contract import constants, image_status_name
 from .image import ImageError, load
 
@@ -61,7 +62,21 @@ def _parser() -> argparse.ArgumentParser:
                     help="seconds added to the leg's P2 and P2* and to the ISO-TP waits N_Bs / N_Cr "
                          "for the tester's own latency "
                          "(slow adapters, an emulated bus; default: %(default)s)")
+    pw.add_argument("--attempts", type=_attempts, default=UPDATE_ATTEMPTS,
+                    help="start a leg's update this often in all when the leg loses its session "
+                         "half-way (its 5 s S3 timer ran out, it was reset or powered again); "
+                         "1 = never again (default: %(default)s)")
     return ap
+
+
+def _attempts(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--attempts {text!r}: say a whole number of at least 1")
+    return n
 
 
 def _info_rows(bus: Bus, nodes: list[int], timeout: float) -> list[tuple[int, Optional[object], str]]:
@@ -114,7 +129,8 @@ def cmd_write(a) -> int:
         print(SAFETY_TEXT.format(period=int(stand.period * 1000)))
         try:
             for leg in a.legs:
-                results[leg] = _write_one(bus, image, leg, progress=not a.no_progress, margin_s=a.timeout_margin)
+                results[leg] = _write_one(bus, image, leg, progress=not a.no_progress, margin_s=a.timeout_margin,
+                                          attempts=a.attempts)
         finally:
             stand.stop()
     failed = {leg: why for leg, why in results.items() if why}
@@ -130,24 +146,48 @@ def cmd_write(a) -> int:
 
 
 def _write_one(bus: Bus, image, leg: str, progress: bool, after_block=None,
-               margin_s: float = TESTER_MARGIN_S) -> str:
-    """'' when the leg is updated, else the reason."""
+               margin_s: float = TESTER_MARGIN_S, attempts: int = UPDATE_ATTEMPTS) -> str:
+    """'' when the leg is updated, else the reason. An update whose session the leg lost after
+    its erase (client.session_lost) is started again from the top, up to `attempts` in all,
+    as soon as the leg answers again; every other failure ends the leg's update at once."""
     node = protocol.NODE_ID[leg]
-    bar = None
     t0 = time.monotonic()
-    try:
-        if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=image.length, unit="B", unit_scale=True, desc=leg, file=sys.stderr, leave=False)
-        with LegClient(bus, node, margin_s=margin_s) as lc:
-            lc.update(image, leg, after_block=after_block, progress=bar)
-    except FlashError as e:
-        return str(e)
-    finally:
-        if bar is not None:
-            bar.close()
+    for attempt in range(1, attempts + 1):
+        bar = None
+        try:
+            if progress:
+                from tqdm import tqdm
+                bar = tqdm(total=image.length, unit="B", unit_scale=True, desc=leg, file=sys.stderr, leave=False)
+            with LegClient(bus, node, margin_s=margin_s) as lc:
+                lc.update(image, leg, after_block=after_block, progress=bar)
+            break
+        except FlashError as e:
+            if attempt == attempts or not session_lost(e):
+                return str(e) + (f" (attempt {attempt} of {attempts})" if attempt > 1 else "")
+            print(f"  {leg}: the leg lost the session ({e}); its image is erased, so the update "
+                  f"starts again (attempt {attempt + 1} of {attempts})", flush=True)
+            if not _answers(bus, node, margin_s):
+                return f"{e}; the leg did not answer again within {RESTART_WAIT_S:g} s"
+        finally:
+            if bar is not None:
+                bar.close()
     print(f"  {leg}: {image.length} bytes in {time.monotonic() - t0:.2f} s")
     return ""
+
+
+def _answers(bus: Bus, node: int, margin_s: float) -> bool:
+    """Wait up to RESTART_WAIT_S for the leg to answer a read of its node id (a leg that was
+    reset or powered again needs its bootloader's start)."""
+    deadline = time.monotonic() + RESTART_WAIT_S
+    while True:
+        try:
+            with LegClient(bus, node, margin_s=margin_s) as lc:
+                lc.read(lc.c.WN_UDS_DID_NODE)
+            return True
+        except FlashError:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.1)
 
 
 def main(argv: Optional[list[str]] = None) -> int:

@@ -48,14 +48,34 @@ for _name in (f"UdsClient[{UDS_LOGGER}]", "isotp"):
 TESTER_MARGIN_S = 0.25      # added to P2 and P2* (see the module docstring)
 HEARTBEAT_WAIT_S = 3.0      # reset, boot check of the image, first heartbeat (its cycle is 100 ms)
 TRANSFER_ATTEMPTS = 3       # a TransferData block is sent at most this often when its response is lost
+UPDATE_ATTEMPTS = 2         # walknet-flash write starts a leg's update this often when its session is lost
+RESTART_WAIT_S = 3.0        # before starting again: how long the leg may take to answer (a reset, power)
 
 
 class FlashError(RuntimeError):
     """One leg's update or query failed; str() says at which step and why."""
 
-    def __init__(self, step: str, reason: str, nrc: Optional[int] = None):
+    def __init__(self, step: str, reason: str, nrc: Optional[int] = None, timeout: bool = False):
         super().__init__(f"{step}: {reason}")
-        self.step, self.reason, self.nrc = step, reason, nrc
+        self.step, self.reason, self.nrc, self.timeout = step, reason, nrc, timeout
+        # set by LegClient.update: the programming session was open, and its image erased,
+        # when this happened (only such an update can be lost half-way and started again)
+        self.after_erase = False
+
+
+def session_lost(e: FlashError) -> bool:
+    """Did the leg lose the session of an update under way, rather than refuse the update?
+
+    After the erase, a leg that answers a programming service with "not in this session"
+    (0x7F, 0x7E), "request sequence" (0x24) or "security access denied" (0x33) is back in its
+    default session: its S3 timer ran out (the tester was silent for 5 s) or it was reset or
+    powered again, and its bootloader kept nothing of the download. No answer at all is the
+    same case while it starts again. Such an update can start again from the identity check;
+    every other failure (a refusal, a bad image, a leg that does not start) is final."""
+    c = constants()
+    lost = {c.WN_UDS_NRC_NOT_SUPPORTED_IN_SESSION, c.WN_UDS_NRC_SUBFUNCTION_NOT_SUPPORTED_IN_SESSION,
+            c.WN_UDS_NRC_REQUEST_SEQUENCE_ERROR, c.WN_UDS_NRC_SECURITY_ACCESS_DENIED}
+    return e.after_erase and (e.timeout or e.nrc in lost)
 
 
 class _Raw(udsoncan.DidCodec):
@@ -270,9 +290,13 @@ class LegClient:
             code = e.response.code
             raise FlashError(step, f"refused with {nrc_name(code)}", code) from None
         except TimeoutException:
-            raise FlashError(step, "no response (timeout)") from None
+            raise FlashError(step, "no response (timeout)", timeout=True) from None
         except (UnexpectedResponseException, InvalidResponseException) as e:
             raise FlashError(step, f"bad response ({e})") from None
+        except isotp.BlockingSendFailure:
+            # a request of several frames whose flow control from the leg never came: the
+            # leg does not answer, as with a timeout
+            raise FlashError(step, "no response (no flow control from the leg)", timeout=True) from None
         except isotp.IsoTpError as e:  # pragma: no cover - depends on the stack's version
             raise FlashError(step, f"ISO-TP error ({e})") from None
 
@@ -368,13 +392,17 @@ class LegClient:
 
     def update(self, image: Image, leg: str, after_block=None, progress=None,
                heartbeat_wait_s: float = HEARTBEAT_WAIT_S) -> int:
-        """The whole sequence for one leg; returns the application version it reports after."""
+        """The whole sequence for one leg; returns the application version it reports after.
+        A FlashError from it says with after_erase whether the leg's image was already erased
+        (session_lost() tells whether starting again can help)."""
         self.check_identity(image)
         self.programming_session()
         try:
             self.unlock()
             self.erase(image)
         except FlashError as e:
+            # No answer to the erase: it may have begun (a power cut in it, a leg reset in it).
+            e.after_erase = e.timeout and e.step.startswith("erase")
             # Refused before anything was erased (security, node, hardware, length): reset the
             # leg, so that its application, still valid, runs and holds the joints again.
             if e.nrc is not None:
@@ -383,8 +411,12 @@ class LegClient:
                 except FlashError:
                     pass
             raise
-        self.download(image, after_block=after_block, progress=progress)
-        self.check()
+        try:
+            self.download(image, after_block=after_block, progress=progress)
+            self.check()
+        except FlashError as e:
+            e.after_erase = True
+            raise
         watch = HeartbeatWatch(self.bus, leg)
         try:
             self.reset()
