@@ -373,22 +373,26 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
             bar = None
     results = _local(todo, workers, keep_dir) if engine == "local" else _dask(todo, workers, scheduler, keep_dir)
     t0 = time.perf_counter()
-    written, unwritten = t0, 0
+    written = t0
     try:
         for row in results:
             rows.append(row)
-            unwritten += 1
             # Rewriting the whole table costs more the longer it is: at most every
             # WRITE_EVERY_S, so a crash loses no more than that of finished runs.
             if time.perf_counter() - written >= WRITE_EVERY_S:
                 write_tables(out_dir, rows, sweep.keys)
-                written, unwritten = time.perf_counter(), 0
+                written = time.perf_counter()
             if bar is not None:
                 bar.update(1)
     finally:  # also on Ctrl-C or a failing engine: what finished is kept
         if bar is not None:
             bar.close()
-        if rows and (unwritten or not todo):
+        # The workers finish in the machine's order; the table is in the sweep's (rows of
+        # other sweeps in the same table after them, as they were), so that the same sweep
+        # gives the same file.
+        order = {rid: i for i, (rid, _, _) in enumerate(sweep.runs)}
+        rows.sort(key=lambda r: order.get(r["run_id"], len(order)))
+        if rows:
             write_tables(out_dir, rows, sweep.keys)
     wall = time.perf_counter() - t0
     mine = [r for r in rows if r["run_id"] in wanted]

@@ -100,6 +100,19 @@ def test_an_interrupted_sweep_resumes_with_the_missing_runs_only(tmp_path: Path)
     assert again["wall_time_s"] == first["wall_time_s"]  # kept, not rerun
 
 
+def test_the_table_is_in_the_sweeps_order_whatever_finishes_first(tmp_path: Path):
+    """The long first run finishes after the short second one on two workers; the table (and
+    what run_sweep returns) still lists them as the sweep does, so the same sweep gives the
+    same file."""
+    sw = Sweep({"base": {"output": {"video": False}}, "grid": {"duration_s": [4.0, 0.5, 0.6]}})
+    rows = run_sweep(sw, tmp_path, workers=2, progress=False)
+    want = [rid for rid, _, _ in sw.runs]
+    assert [r["run_id"] for r in rows] == want
+    assert [r["run_id"] for r in read_rows(tmp_path)] == want
+    with open(tmp_path / "results.csv", newline="") as f:
+        assert [r["run_id"] for r in csv.DictReader(f)] == want
+
+
 def test_controller_keys_reach_the_firmware(tmp_path: Path):
     """A slower return stroke (movement.swing_speed) must make longer swings: the field is
     passed through the config struct of every leg."""
