@@ -65,6 +65,17 @@ def test_ground_a_low_obstacle_is_crossed_and_one_above_the_hips_is_not(tmp_path
     assert (out[0.03][0]["hanging_swing_s"] or 0.0) < 0.5
 
 
+def test_ground_seeds_are_different_starts_of_the_same_obstacle(tmp_path):
+    """The seeds of experiment 5 must be different runs: an obstacle does not use the terrain
+    seed, so each seed is also the start stand's (the two runs used to be copies)."""
+    ex = {"obstacle_height_m": [0.03], "seeds": [1, 2]}
+    sweeps = ground.sweeps({"duration_s": 6.0, "speed_mps": 0.12, "output": QUIET}, ex)
+    assert [(seed, sw["base"]["start"]["seed"], sw["grid"]["terrain"][0]["seed"]) for seed, sw in sweeps] == \
+        [(1, 1, 1), (2, 2, 2)]
+    rows = [_rows(sw, tmp_path / f"s{seed}")[0] for seed, sw in sweeps]
+    assert rows[0]["body_distance_m"] != rows[1]["body_distance_m"]
+
+
 def test_param_map_without_contralateral_rules_2_and_3_the_tripod_weakens(tmp_path):
     rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": dict(QUIET, settle_s=4.0)},
                   "grid": {"controller.coordination.r2_contra": [0.0, 0.4],

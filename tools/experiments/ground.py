@@ -2,11 +2,15 @@
 """Experiment 5 (paper Fig 8 and "walk ... over irregular surfaces"): the ground it copes with.
 
 Obstacle height (both sides, and under the left legs only), step height and irregular
-amplitude, each swept upward; a run succeeds when the robot does not fall (plant.py's
-definition, docs/simulator.md) and the body gets past the feature (body distance > the
-feature's far end + the body length). Reported: the largest height crossed without a fall
-for every height up to it, as a fraction of the leg length (the three segments) and of the
-stance height; the longest return stroke with ground contact (a leg hanging). Writes
+amplitude, each swept upward, every height from several seeds; a seed is the random start
+stand (start.seed) and, on irregular ground, the bumps too (terrain.seed): an obstacle or a
+step is the same for every seed, so without another start its runs would be copies. A run
+succeeds when the robot does not fall (plant.py's definition, docs/simulator.md) and the body
+gets past the feature (body distance > the feature's far end + the body length). Reported:
+the largest height crossed by every seed at it and at every height below (as a fraction of
+the leg length, the three segments, and of the stance height), the first height that some
+seed fails, the largest height that some seed crosses, the share of seeds per height
+(ground.png), and the longest return stroke with ground contact (a leg hanging). Writes
 results.json, table.md and ground.png.
 """
 from __future__ import annotations
@@ -49,6 +53,16 @@ def passed(r: dict, terrain: dict) -> bool:
     return dist >= far + 0.40  # body length (geometry.BodyGeometry)
 
 
+def sweeps(base: dict, ex: dict) -> list[tuple[int, dict]]:
+    """One sweep per seed: the seed is the start stand's and the terrain's (the bumps of
+    irregular ground), so that the runs of one obstacle or step height differ by their start."""
+    out = []
+    for seed in ex["seeds"]:
+        terrains = [dict(make(h), seed=seed) for key, make in KINDS.items() for h in ex.get(key, [])]
+        out.append((seed, {"base": dict(copy.deepcopy(base), start={"seed": seed}), "grid": {"terrain": terrains}}))
+    return out
+
+
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
@@ -57,16 +71,11 @@ def main() -> int:
     base, ex = spec["base"], spec["experiment"]
     from walknet_sim.sweep import Sweep
 
-    terrains, label = [], {}
-    for key, make in KINDS.items():
-        for h in ex.get(key, []):
-            for seed in ex["seeds"]:
-                t = dict(make(h), seed=seed)
-                terrains.append(t)
-    sweep = {"base": copy.deepcopy(base), "grid": {"terrain": terrains}}
-    for rid, settings, _ in Sweep(sweep).runs:
-        label[rid] = settings["terrain"]
-    rows = common.run(sweep, args.out / "runs", args, source=path.name)
+    label, rows = {}, []
+    for seed, sweep in sweeps(base, ex):
+        for rid, settings, _ in Sweep(sweep).runs:
+            label[rid] = settings["terrain"]
+        rows += common.run(sweep, args.out / f"runs-seed{seed}", args, source=f"{path.name}, seed {seed}")
     scale = robot_scale()
     results: dict = {"scale": scale, "kinds": {}}
     table_rows = []
@@ -88,17 +97,28 @@ def main() -> int:
             else:
                 break
         first_fail = next((d["height_m"] for d in per_h if d["passed"] < d["runs"]), None)
-        results["kinds"][key] = {"heights": per_h, "largest_passed_m": largest, "first_failure_m": first_fail}
+        some = max((d["height_m"] for d in per_h if d["passed"]), default=None)
+        results["kinds"][key] = {"heights": per_h, "largest_passed_m": largest, "first_failure_m": first_fail,
+                                 "largest_passed_by_some_seed_m": some}
         table_rows.append([key.replace("_m", "").replace("_", " "), common.fmt(largest, "{:.3f}"),
                            common.fmt(None if largest is None else largest / scale["leg_length_m"], "{:.2f}"),
                            common.fmt(None if largest is None else largest / scale["stance_height_m"], "{:.2f}"),
                            common.fmt(first_fail, "{:.3f}"),
+                           _seeds_at(per_h, first_fail), common.fmt(some, "{:.3f}"),
                            common.fmt(max((d["hanging_swing_s"] or 0) for d in per_h) if per_h else None, "{:.2f}")])
     _figure(results, args.out / "ground.png")
-    table = common.md_table(["feature", "largest passed (m)", "/ leg length", "/ stance height",
-                             "first failure (m)", "longest hanging swing (s)"], table_rows)
+    table = common.md_table(["feature", "largest passed by every seed (m)", "/ leg length", "/ stance height",
+                             "first failure (m)", "seeds passed there", "largest passed by some seed (m)",
+                             "longest hanging swing (s)"], table_rows)
+    table += f"\n{len(ex['seeds'])} seeds per height (start stand and bumps), {len(rows)} runs.\n"
     common.write(args.out, NAME, results, table, t0)
     return 0
+
+
+def _seeds_at(per_h: list, height) -> str:
+    """'k of n' seeds passed at the given height ('-' when none failed)."""
+    d = next((d for d in per_h if d["height_m"] == height), None)
+    return "-" if d is None else f"{d['passed']} of {d['runs']}"
 
 
 def _figure(results: dict, path: Path) -> None:
@@ -112,7 +132,7 @@ def _figure(results: dict, path: Path) -> None:
     ax.axvline(results["scale"]["stance_height_m"] * 1000, color="#999999", ls=":", lw=1)
     ax.text(results["scale"]["stance_height_m"] * 1000, 0.5, " stance height", color="#777777", fontsize=8)
     ax.set_xlabel("height / amplitude (mm)")
-    ax.set_ylabel("share of runs passed without a fall")
+    ax.set_ylabel("share of seeds passed (no fall, past it)")
     ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8)
     ax.set_title("Ground: obstacles, steps, irregular ground at 0.12 m/s")
