@@ -63,9 +63,9 @@ def _parser() -> argparse.ArgumentParser:
                          "for the tester's own latency "
                          "(slow adapters, an emulated bus; default: %(default)s)")
     pw.add_argument("--attempts", type=_attempts, default=UPDATE_ATTEMPTS,
-                    help="start a leg's update this often in all when the leg loses its session "
-                         "half-way (its 5 s S3 timer ran out, it was reset or powered again); "
-                         "1 = never again (default: %(default)s)")
+                    help="attempts per leg: a leg that loses its session half-way (its 5 s S3 timer "
+                         "ran out, it was reset or powered again) is updated again from the start; "
+                         "1 = report it failed at once (default: %(default)s)")
     return ap
 
 
