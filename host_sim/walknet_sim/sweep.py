@@ -356,7 +356,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
     if scheduler and engine != "dask":
         raise SweepError("--scheduler needs --engine dask")
     rows = read_rows(out_dir)
-    wanted = {rid for rid, _, _ in sweep.runs}
+    order = {rid: i for i, (rid, _, _) in enumerate(sweep.runs)}   # this sweep's runs, in its order
     done = {r["run_id"] for r in rows if not (retry_failed and r.get("error"))}
     rows = [r for r in rows if r["run_id"] in done]
     todo = [(rid, s, d) for rid, s, d in sweep.runs if rid not in done]
@@ -390,12 +390,11 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
         # The workers finish in the machine's order; the table is in the sweep's (rows of
         # other sweeps in the same table after them, as they were), so that the same sweep
         # gives the same file.
-        order = {rid: i for i, (rid, _, _) in enumerate(sweep.runs)}
         rows.sort(key=lambda r: order.get(r["run_id"], len(order)))
         if rows:
             write_tables(out_dir, rows, sweep.keys)
     wall = time.perf_counter() - t0
-    mine = [r for r in rows if r["run_id"] in wanted]
+    mine = [r for r in rows if r["run_id"] in order]
     failed = sum(1 for r in mine if r.get("error"))
     sim = sum(r.get("sim_time_s") or 0.0 for r in mine if r["run_id"] in {t[0] for t in todo})
     rate = (f"{sim / wall:.1f} simulated s per wall s on {workers} worker(s) ({engine})"

@@ -10,7 +10,7 @@ from walknet_sim import protocol
 from walknet_sim.flash import image
 from walknet_sim.flash.client import FlashError, HeartbeatWatch
 
-from flashkit import C, HW, NEW_VERSION, OLD_VERSION, as_flashed, client, flash
+from flashkit import C, HW, NEW_VERSION, OLD_VERSION, as_flashed, client, flash, lock_out
 
 LEG = "L3"
 
@@ -207,11 +207,7 @@ def test_one_leg_fails_the_others_are_updated(rig, bus, new_image_file, old_imag
     step and the NRC by name, reset into its old application (nothing was erased), every other
     leg is updated, the exit code is 1."""
     raw = new_image_file.read_bytes()
-    with client(bus, "L2") as lc:
-        lc.programming_session()
-        for _ in range(C.WN_UDS_SA_MAX_ATTEMPTS):
-            lc.client.request_seed(1)
-            nrc_of(lc._do, "send key", lc.client.send_key, 2, b"\0\0\0\0")
+    lock_out(bus, "L2")
     assert flash(rig, new_image_file) == 1
     out = capsys.readouterr()
     assert "L2: FAILED: security access: refused with TIME_DELAY_NOT_EXPIRED (0x37)" in out.out

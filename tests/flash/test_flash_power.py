@@ -12,7 +12,7 @@ import pytest
 from walknet_sim.flash import cli, image
 from walknet_sim.flash.client import RESTART_WAIT_S, Bus, FlashError, HeartbeatWatch
 
-from flashkit import C, as_flashed, client, flash
+from flashkit import C, as_flashed, client, flash, lock_out
 
 LEG = "R2"
 
@@ -165,14 +165,7 @@ def test_leg_that_does_not_answer_again_is_a_failure(rig, bus, new_image_file):
 def test_refusal_is_not_started_again(rig, bus, new_image_file, capsys):
     """A refusal before the erase (here: security locked out by wrong keys) is final: one
     attempt, the NRC named, nothing erased, the old application running again."""
-    with client(bus, LEG) as lc:
-        lc.programming_session()
-        for _ in range(C.WN_UDS_SA_MAX_ATTEMPTS):
-            lc.client.request_seed(1)
-            try:
-                lc._do("send key", lc.client.send_key, 2, b"\0\0\0\0")
-            except FlashError:
-                pass
+    lock_out(bus, LEG)
     why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False)
     assert why == "security access: refused with TIME_DELAY_NOT_EXPIRED (0x37)"
     assert "lost the session" not in capsys.readouterr().out

@@ -397,12 +397,14 @@ class LegClient:
         (session_lost() tells whether starting again can help)."""
         self.check_identity(image)
         self.programming_session()
+        erasing = False
         try:
             self.unlock()
+            erasing = True
             self.erase(image)
         except FlashError as e:
             # No answer to the erase: it may have begun (a power cut in it, a leg reset in it).
-            e.after_erase = e.timeout and e.step.startswith("erase")
+            e.after_erase = erasing and e.timeout
             # Refused before anything was erased (security, node, hardware, length): reset the
             # leg, so that its application, still valid, runs and holds the joints again.
             if e.nrc is not None:
