@@ -64,8 +64,19 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
      * either. Without it, a rule-2 pulse from the leg behind could start a middle leg's swing
      * during its front neighbour's, and random starts at fast speed kept front and middle legs
      * swinging together for seconds (docs/experiments.md, experiment 4). */
-    c->r1_rostral = WN_Q16_MILLI(-20);     /* -0.25 L */
-    c->r2_ipsi = WN_Q16_MILLI(500);
+    c->r1_rostral = WN_Q16_MILLI(-50);     /* -0.625 L, nearly as strong as rule 1 from behind: the
+                                            * rule-2 pulse below would outweigh less */
+    /* Not in the paper either (its contralateral influences are 2 and 3), but in the later
+     * Walknet: a leg does not start its return stroke while its contralateral partner swings.
+     * With the lower branch of the contralateral rule 3 (r3_contra_min) it inhibits a leg
+     * from its partner's lift-off to the partner's mid-stance, so that contralateral
+     * alternation (phase 0.5) attracts from both sides; with excitation alone a second,
+     * tetrapod-like pattern at phase 0.28 was stable at slow speed (docs/experiments.md,
+     * experiment 3). */
+    c->r1_contra = WN_Q16_MILLI(-30);      /* -0.375 L */
+    /* Peak about 0.5 L, the later Walknet's value; a front leg has no rostral neighbour
+     * whose rule 3 could help it back into its slot after a disturbance, so it gets more. */
+    c->r2_ipsi = seg == 0 ? WN_Q16_MILLI(1500) : WN_Q16_MILLI(1000);
     /* 0.4 and rule 3 between the middle legs too: with 0.25 and no middle-leg rule 3
      * (the public variants' choice) a same-x start at 0.16-0.18 m/s locked the front and
      * middle pairs nearly in phase in the Box2D world (docs/firmware.md, tuning). */
@@ -80,6 +91,9 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     c->r3_contra = WN_Q16_MILLI(30);
     c->r3_contra_start = WN_Q16_MILLI(500);
     c->r3_contra_v = WN_Q16_INT(2);
+    /* The NL characteristic's clip (Fig 5) is not given in the paper: clipped at -1 the ramp
+     * continues below its threshold, so a partner early in its stance holds the PEP back. */
+    c->r3_contra_min = -WN_Q16_ONE;
     c->r4_gain = WN_Q16_MILLI(125);
     c->r4_v = WN_Q16_MILLI(500);           /* gain + 0.5 per m/s: 0.25 at 0.25 m/s */
     c->r4_max = WN_Q16_MILLI(10);
@@ -176,14 +190,15 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"movement.control_period_ms", 1, 100},
         {"movement.min_swing_ms", 0, 10000},
     };
-    const int32_t coord_v[] = {c->r1_ipsi, c->r1_rostral, c->r2_ipsi, c->r2_contra, c->bp_tau_low_ms,
-                               c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,
+    const int32_t coord_v[] = {c->r1_ipsi, c->r1_rostral, c->r1_contra, c->r2_ipsi, c->r2_contra,
+                               c->bp_tau_low_ms, c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,
                                c->r3_ipsi_log_v, c->r3_contra, c->r3_contra_start,
-                               c->r3_contra_v, c->r4_gain, c->r4_v, c->r4_max, c->v_ref,
+                               c->r3_contra_v, c->r3_contra_min, c->r4_gain, c->r4_v, c->r4_max, c->v_ref,
                                c->pep_min_x, c->min_step, c->r3_width, c->v_min_log};
     static const wn_range_t coord_r[] = {
         {"coordination.r1_ipsi", -WN_Q16_INT(1), 0},         /* rule 1 inhibits: PEP back */
         {"coordination.r1_rostral", -WN_Q16_INT(1), 0},
+        {"coordination.r1_contra", -WN_Q16_INT(1), 0},
         {"coordination.r2_ipsi", 0, WN_Q16_INT(100)},        /* rule 2 excites: PEP forward */
         {"coordination.r2_contra", 0, WN_Q16_INT(100)},
         {"coordination.bp_tau_low_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
@@ -194,6 +209,7 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"coordination.r3_contra", 0, WN_Q16_INT(1)},
         {"coordination.r3_contra_start", 0, WN_Q16_INT(1)},
         {"coordination.r3_contra_v", -WN_Q16_INT(100), WN_Q16_INT(100)},
+        {"coordination.r3_contra_min", -WN_Q16_INT(1), 0},    /* the lower clip, <= 0 */
         {"coordination.r4_gain", 0, WN_Q16_INT(10)},
         {"coordination.r4_v", -WN_Q16_INT(100), WN_Q16_INT(100)},
         {"coordination.r4_max", 0, WN_Q16_INT(1)},           /* clipped in the positive range */

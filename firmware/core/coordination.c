@@ -7,13 +7,16 @@
  * common robot configuration, so the receiver uses its own defaults for them.
  *   1 ipsi, caudal sender:  while it swings / has no GC, PEP += r1_ipsi (< 0: back)
  *     rostral sender (an addition to the paper): the same with r1_rostral
+ *     contralateral sender (an addition, as in the later Walknet): the same with r1_contra
  *   2 ipsi caudal + contra: band-pass of GC * (foot_x - pep0), rectified, gated by GC,
  *                           times r2 -> PEP forward shortly after the sender's touchdown
  *   3 ipsi rostral + contra: zero while the sender is lifted; in its power stroke a ramp
  *                           (the NL characteristic) of its stance fraction
  *                           f = (aep0 - foot_x) / L, from threshold th over r3_width,
  *                           clipped to [0, r3]. ipsi: th = start - log_v * log2(v/v_ref);
- *                           contra: th = start - r3_contra_v * v (linear in v)
+ *                           contra: th = start - r3_contra_v * v (linear in v), clipped to
+ *                           [r3_contra_min * r3, r3]: below th it moves the PEP back (our
+ *                           reading of the clipping function, which the paper leaves open)
  *   4 ipsi rostral:         AEP += min((r4_gain + r4_v * v) * (foot_x - mid), r4_max),
  *                           zero while the sender is lifted (clipped in the positive
  *                           range only, as the paper says)
@@ -53,13 +56,14 @@ static wn_q16_t rule2_output(wn_q16_t w, const wn_leg_state_t *s, wn_q16_t bp)
 }
 
 /* NL characteristic: ramp of the stance fraction from the threshold over r3_width,
- * clipped to [0, 1], times the largest shift. */
-static wn_q16_t ramp(const wn_config_t *cfg, wn_q16_t gain, wn_q16_t foot_x, wn_q16_t th)
+ * clipped to [lo, 1], times the largest shift. */
+static wn_q16_t ramp(const wn_config_t *cfg, wn_q16_t gain, wn_q16_t foot_x, wn_q16_t th,
+                     wn_q16_t lo)
 {
     const wn_movement_params_t *m = &cfg->movement;
     wn_q16_t frac = wn_div(wn_sub(m->aep_x, foot_x), wn_sub(m->aep_x, m->pep_x));
     wn_q16_t r = wn_div(wn_sub(frac, th), cfg->coordination.r3_width);
-    return wn_mul(gain, wn_clamp(r, 0, WN_Q16_ONE));
+    return wn_mul(gain, wn_clamp(r, lo, WN_Q16_ONE));
 }
 
 static wn_q16_t rule3_ipsi(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
@@ -71,7 +75,7 @@ static wn_q16_t rule3_ipsi(const wn_config_t *cfg, wn_q16_t v, const wn_leg_stat
     }
     th = wn_sub(c->r3_ipsi_start,
                 wn_mul(c->r3_ipsi_log_v, wn_log2(wn_div(wn_max(v, c->v_min_log), c->v_ref))));
-    return ramp(cfg, c->r3_ipsi, s->foot_x, th);
+    return ramp(cfg, c->r3_ipsi, s->foot_x, th, 0);
 }
 
 static wn_q16_t rule3_contra(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
@@ -82,7 +86,7 @@ static wn_q16_t rule3_contra(const wn_config_t *cfg, wn_q16_t v, const wn_leg_st
         return 0;
     }
     th = wn_sub(c->r3_contra_start, wn_mul(c->r3_contra_v, v));
-    return ramp(cfg, c->r3_contra, s->foot_x, th);
+    return ramp(cfg, c->r3_contra, s->foot_x, th, c->r3_contra_min);
 }
 
 static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *s)
@@ -136,6 +140,9 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
         s[1] = wn_add(s[1], rule2_output(p->r2_ipsi, cau, bp_cau));
     }
     if (con != 0) {
+        if (con->swing || !con->ground_contact) {
+            s[0] = wn_add(s[0], p->r1_contra);
+        }
         s[1] = wn_add(s[1], rule2_output(p->r2_contra, con, bp_con));
         s[2] = wn_add(s[2], rule3_contra(cfg, v, con));
     }

@@ -249,6 +249,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.max_lead, AV_CFG_MAX_LEAD);
     SAME(c.coordination.r1_ipsi, AV_CFG_R1_IPSI);
     SAME(c.coordination.r1_rostral, AV_CFG_R1_ROSTRAL);
+    SAME(c.coordination.r1_contra, AV_CFG_R1_CONTRA);
     SAME(c.coordination.r2_ipsi, AV_CFG_R2_IPSI);
     SAME(c.coordination.r2_contra, AV_CFG_R2_CONTRA);
     SAME(c.coordination.bp_tau_low_ms, AV_CFG_BP_TAU_LOW_MS);
@@ -259,6 +260,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.coordination.r3_contra, AV_CFG_R3_CONTRA);
     SAME(c.coordination.r3_contra_start, AV_CFG_R3_CONTRA_START);
     SAME(c.coordination.r3_contra_v, AV_CFG_R3_CONTRA_V);
+    SAME(c.coordination.r3_contra_min, AV_CFG_R3_CONTRA_MIN);
     SAME(c.coordination.r4_gain, AV_CFG_R4_GAIN);
     SAME(c.coordination.r4_v, AV_CFG_R4_V);
     SAME(c.coordination.r4_max, AV_CFG_R4_MAX);

@@ -89,8 +89,8 @@ static void test_neighbour_relations(void **state)
     assert_string_equal(wn_leg_name(WN_LEG_COUNT), "??");
 }
 
-/* Rule 1: L2 swinging moves L1's PEP back (r1_ipsi, the paper's rostrally directed rule 1)
- * and L3's (r1_rostral, the addition); R1, R2 and R3 are not affected. */
+/* Rule 1: L2 swinging moves L1's PEP back (r1_ipsi, the paper's rostrally directed rule 1),
+ * L3's (r1_rostral) and R2's (r1_contra, the two additions); R1 and R3 are not affected. */
 static void test_rule1_neighbours_only(void **state)
 {
     wn_neighbour_table_t base, nb;
@@ -112,13 +112,15 @@ static void test_rule1_neighbours_only(void **state)
         } else if (rx == WN_LEG_L3) {
             assert_int_equal(b.c.shift[0], b.cfg.coordination.r1_rostral);
             assert_int_equal(a.c.shift[0], 0);
+        } else if (rx == WN_LEG_R2) {
+            assert_int_equal(b.c.shift[0], b.cfg.coordination.r1_contra);
+            assert_true(b.c.shift[0] < 0);
+            assert_int_equal(a.c.shift[0], 0);
         } else if (rx != WN_LEG_L2) {
-            /* R1, R2, R3: no rule 1 from L2 */
+            /* R1, R3: L2 is no neighbour of theirs */
             assert_int_equal(b.c.shift[0], 0);
             assert_int_equal(a.c.shift[0], 0);
-            if (rx == WN_LEG_R1 || rx == WN_LEG_R3) { /* L2 is no neighbour of theirs */
-                assert_int_equal(pb, pa);
-            }
+            assert_int_equal(pb, pa);
         }
     }
 }
@@ -186,7 +188,8 @@ static void test_rule2_pulse_after_touchdown(void **state)
             run(&m, &nb, 1, V_MID);
             run(&c, &nc, 1, V_MID);
             assert_int_equal(m.c.shift[1], c.c.shift[1]);
-            assert_true(m.c.shift[1] < MM(1) / 10);
+            /* no pulse: at most the band-pass dead band (a few LSB) times the gains */
+            assert_true(m.c.shift[1] < MM(1) / 5);
         }
     }
 }
@@ -200,6 +203,7 @@ static void test_rule3_ipsi(void **state)
     wn_q16_t early, late, lifted;
     (void)state;
     neutral(&nb);
+    nb.leg[WN_LEG_R2].state = swinging(); /* keep contralateral rule 3 out of shift 2 */
     rx_init(&a, WN_LEG_L2);
     nb.leg[WN_LEG_L1].state = stance_at(MM(30));
     run(&a, &nb, 1, V_MID);
@@ -215,11 +219,17 @@ static void test_rule3_ipsi(void **state)
     assert_int_equal(lifted, 0);
     assert_true(late <= a.cfg.coordination.r3_ipsi); /* clipped */
     {
-        rx_t f;
+        /* L1 has no rostral leg: L2 late in its stance changes nothing (against a control
+         * with L2 in mid stance; R1's contralateral rule 3 is the same for both) */
+        rx_t f, g;
+        wn_neighbour_table_t nc = nb;
         rx_init(&f, WN_LEG_L1);
+        rx_init(&g, WN_LEG_L1);
         nb.leg[WN_LEG_L2].state = stance_at(MM(-35));
+        nc.leg[WN_LEG_L2].state = stance_at(MM(20));
         run(&f, &nb, 1, V_MID);
-        assert_int_equal(f.c.shift[2], 0); /* L1 has no rostral leg, R1 in mid stance */
+        run(&g, &nc, 1, V_MID);
+        assert_int_equal(f.c.shift[2], g.c.shift[2]);
     }
 }
 
@@ -260,6 +270,41 @@ static void test_rule3_contra(void **state)
     nb.leg[WN_LEG_R2].state = swinging();
     run(&m, &nb, 1, V_MID);
     assert_int_equal(m.c.shift[2], 0);
+}
+
+/* The lower branch of the contralateral rule 3 (r3_contra_min): R1 early in its stance
+ * moves L1's PEP back, at most by r3_contra; the shift rises with R1's travel through the
+ * threshold to the forward clip; a lifted R1 gives none (its rule 1 acts then). */
+static void test_rule3_contra_holds_back_early(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t f;
+    wn_q16_t early, mid, late;
+    const wn_q16_t r3 = WN_Q16_MILLI(30);
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_L2].state = swinging(); /* keep rule 2 from L2 out, rule 1 is in shift 0 */
+    rx_init(&f, WN_LEG_L1);
+    assert_int_equal(f.cfg.coordination.r3_contra, r3);
+    nb.leg[WN_LEG_R1].state = stance_at(MM(40)); /* just touched down */
+    run(&f, &nb, 1, V_MID);
+    early = f.c.shift[2];
+    nb.leg[WN_LEG_R1].state = stance_at(MM(0));
+    run(&f, &nb, 1, V_MID);
+    mid = f.c.shift[2];
+    nb.leg[WN_LEG_R1].state = stance_at(MM(-38));
+    run(&f, &nb, 1, V_MID);
+    late = f.c.shift[2];
+    assert_true(early < 0);
+    assert_true(early >= wn_mul(f.cfg.coordination.r3_contra_min, r3));
+    assert_int_equal(early, -r3); /* f = 0 is more than r3_width below the threshold 0.26 */
+    assert_true(mid > early && late > mid);
+    assert_int_equal(late, r3);
+    nb.leg[WN_LEG_R1].state = swinging();
+    run(&f, &nb, 1, V_MID);
+    assert_int_equal(f.c.shift[2], 0);
+    /* rule 1 from both: L2 (r1_ipsi) and now R1 (r1_contra) */
+    assert_int_equal(f.c.shift[0], f.cfg.coordination.r1_ipsi + f.cfg.coordination.r1_contra);
 }
 
 /* Rule 4: the AEP of L2 follows L1's foot; the positive shift is clipped. */
@@ -343,6 +388,7 @@ int main(void)
         cmocka_unit_test(test_rule3_ipsi),
         cmocka_unit_test(test_rule3_speed_dependence),
         cmocka_unit_test(test_rule3_contra),
+        cmocka_unit_test(test_rule3_contra_holds_back_early),
         cmocka_unit_test(test_rule4_targeting),
         cmocka_unit_test(test_invalid_no_effect),
         cmocka_unit_test(test_clipping),

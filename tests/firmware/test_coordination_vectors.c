@@ -8,12 +8,14 @@
  * v = 0 and 0.03..0.25 m/s); this test replays the same Q16 inputs to
  * wn_coordination_step and compares tick by tick.
  * Bounds: shifts 1, 3, 4 and the AEP within 2 LSB (31 nm) of the float model; shift 2
- * and the PEP (which contains it) within 6 LSB: the band-pass of rule 2 rounds every
- * unit to an LSB, which leaves its high-pass state a dead band of 0.5 / k_H = 6 LSB
- * (k_H = 10 ms / 120 ms, filters.c), halved by r2 <= 0.5, plus the two low-passes
- * (measured: 4 LSB). The sequence must exercise every mechanism (counts of
- * ticks with each float contribution and each C shift non-zero), and the neighbour
- * structure must show: no rule 4 for a front leg, no rule 1 for a hind leg.
+ * and the PEP (which contains it) within 6 LSB times the larger rule-2 gain plus 2: the
+ * band-pass of rule 2 rounds every unit to an LSB, which leaves its high-pass state a dead
+ * band of 0.5 / k_H = 6 LSB (k_H = 10 ms / 120 ms, filters.c), scaled by the gain r2,
+ * plus the two low-passes (measured: 8 LSB for the front leg's r2_ipsi 1.5, 11 allowed).
+ * The sequence must exercise every mechanism (counts of ticks with each float
+ * contribution and each C shift non-zero, the lower branch of the contralateral rule 3
+ * and the contralateral rule 1 included), and the neighbour structure must show: no
+ * rule 4 for a front leg, no rule 2 from behind for a hind leg.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -31,7 +33,12 @@
 #include "vectors/coordination_vectors.h"
 
 #define BOUND_LSB 2      /* shifts 1, 3, 4, AEP */
-#define BOUND_RULE2_LSB 6 /* shift 2, PEP: the band-pass dead band, see above */
+/* shift 2, PEP: the band-pass dead band times the larger rule-2 gain, see above */
+static int32_t bound_rule2_lsb(const wn_config_t *cfg)
+{
+    const wn_q16_t g = wn_max(cfg->coordination.r2_ipsi, cfg->coordination.r2_contra);
+    return (6 * g + WN_Q16_ONE - 1) / WN_Q16_ONE + 2;
+}
 #define MIN_TICKS 25 /* a mechanism counts as exercised when it acts on this many ticks */
 
 static void test_config_matches_float_model(void **state)
@@ -42,28 +49,30 @@ static void test_config_matches_float_model(void **state)
         wn_config_t c;
         wn_config_default(&c, (wn_leg_id_t)CV_RECV[r]);
 #define SAME(a, b) assert_true(abs((int)((a) - (b))) <= 1)
-        SAME(c.movement.pep_x, CV_CFG_PEP_X);
-        SAME(c.movement.aep_x, CV_CFG_AEP_X);
-        SAME(c.coordination.r1_ipsi, CV_CFG_R1_IPSI);
-        SAME(c.coordination.r1_rostral, CV_CFG_R1_ROSTRAL);
-        SAME(c.coordination.r2_ipsi, CV_CFG_R2_IPSI);
-        SAME(c.coordination.r2_contra, CV_CFG_R2_CONTRA);
-        SAME(c.coordination.bp_tau_low_ms, CV_CFG_BP_TAU_LOW_MS);
-        SAME(c.coordination.bp_tau_high_ms, CV_CFG_BP_TAU_HIGH_MS);
-        SAME(c.coordination.r3_ipsi, CV_CFG_R3_IPSI);
-        SAME(c.coordination.r3_ipsi_start, CV_CFG_R3_IPSI_START);
-        SAME(c.coordination.r3_ipsi_log_v, CV_CFG_R3_IPSI_LOG_V);
-        SAME(c.coordination.r3_contra, CV_CFG_R3_CONTRA);
-        SAME(c.coordination.r3_contra_start, CV_CFG_R3_CONTRA_START);
-        SAME(c.coordination.r3_contra_v, CV_CFG_R3_CONTRA_V);
-        SAME(c.coordination.r4_gain, CV_CFG_R4_GAIN);
-        SAME(c.coordination.r4_v, CV_CFG_R4_V);
-        SAME(c.coordination.r4_max, CV_CFG_R4_MAX);
-        SAME(c.coordination.v_ref, CV_CFG_V_REF);
-        SAME(c.coordination.pep_min_x, CV_CFG_PEP_MIN_X);
-        SAME(c.coordination.min_step, CV_CFG_MIN_STEP);
-        SAME(c.coordination.r3_width, CV_CFG_R3_WIDTH);
-        SAME(c.coordination.v_min_log, CV_CFG_V_MIN_LOG);
+        SAME(c.movement.pep_x, CV_CFG_PEP_X[r]);
+        SAME(c.movement.aep_x, CV_CFG_AEP_X[r]);
+        SAME(c.coordination.r1_ipsi, CV_CFG_R1_IPSI[r]);
+        SAME(c.coordination.r1_rostral, CV_CFG_R1_ROSTRAL[r]);
+        SAME(c.coordination.r1_contra, CV_CFG_R1_CONTRA[r]);
+        SAME(c.coordination.r2_ipsi, CV_CFG_R2_IPSI[r]);
+        SAME(c.coordination.r2_contra, CV_CFG_R2_CONTRA[r]);
+        SAME(c.coordination.bp_tau_low_ms, CV_CFG_BP_TAU_LOW_MS[r]);
+        SAME(c.coordination.bp_tau_high_ms, CV_CFG_BP_TAU_HIGH_MS[r]);
+        SAME(c.coordination.r3_ipsi, CV_CFG_R3_IPSI[r]);
+        SAME(c.coordination.r3_ipsi_start, CV_CFG_R3_IPSI_START[r]);
+        SAME(c.coordination.r3_ipsi_log_v, CV_CFG_R3_IPSI_LOG_V[r]);
+        SAME(c.coordination.r3_contra, CV_CFG_R3_CONTRA[r]);
+        SAME(c.coordination.r3_contra_start, CV_CFG_R3_CONTRA_START[r]);
+        SAME(c.coordination.r3_contra_v, CV_CFG_R3_CONTRA_V[r]);
+        SAME(c.coordination.r3_contra_min, CV_CFG_R3_CONTRA_MIN[r]);
+        SAME(c.coordination.r4_gain, CV_CFG_R4_GAIN[r]);
+        SAME(c.coordination.r4_v, CV_CFG_R4_V[r]);
+        SAME(c.coordination.r4_max, CV_CFG_R4_MAX[r]);
+        SAME(c.coordination.v_ref, CV_CFG_V_REF[r]);
+        SAME(c.coordination.pep_min_x, CV_CFG_PEP_MIN_X[r]);
+        SAME(c.coordination.min_step, CV_CFG_MIN_STEP[r]);
+        SAME(c.coordination.r3_width, CV_CFG_R3_WIDTH[r]);
+        SAME(c.coordination.v_min_log, CV_CFG_V_MIN_LOG[r]);
 #undef SAME
         assert_int_equal(c.movement.control_period_ms, CV_CFG_CONTROL_PERIOD_MS);
     }
@@ -128,10 +137,10 @@ static void test_against_float_model(void **state)
                wn_leg_name(leg), CV_TICKS, max_shift[0], max_shift[1], max_shift[2], max_shift[3],
                max_pep, max_aep, nonzero[0], nonzero[1], nonzero[2], nonzero[3]);
         assert_true(max_shift[0] <= BOUND_LSB);
-        assert_true(max_shift[1] <= BOUND_RULE2_LSB);
+        assert_true(max_shift[1] <= bound_rule2_lsb(&cfg));
         assert_true(max_shift[2] <= BOUND_LSB);
         assert_true(max_shift[3] <= BOUND_LSB);
-        assert_true(max_pep <= BOUND_RULE2_LSB);
+        assert_true(max_pep <= bound_rule2_lsb(&cfg));
         assert_true(max_aep <= BOUND_LSB);
 
         /* the sequence exercises what this receiver has neighbours for */
@@ -139,6 +148,8 @@ static void test_against_float_model(void **state)
         assert_true(nonzero[2] >= MIN_TICKS);
         assert_true(count_flag(r, CV_F_R2_CONTRA) >= MIN_TICKS);
         assert_true(count_flag(r, CV_F_R3_CONTRA) >= MIN_TICKS);
+        assert_true(count_flag(r, CV_F_R3_CONTRA_BACK) >= MIN_TICKS); /* its lower branch */
+        assert_true(count_flag(r, CV_F_R1_CONTRA) >= MIN_TICKS);
         /* rule 1 reaches every leg: from the caudal leg, or (r1_rostral) the rostral one */
         assert_true(nonzero[0] >= MIN_TICKS);
         assert_true(count_flag(r, CV_F_R1) >= MIN_TICKS);

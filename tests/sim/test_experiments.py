@@ -77,7 +77,10 @@ def test_ground_seeds_are_different_starts_of_the_same_obstacle(tmp_path):
 
 
 def test_param_map_without_contralateral_rules_2_and_3_the_tripod_weakens(tmp_path):
-    rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": dict(QUIET, settle_s=4.0)},
+    """Experiment 6's map with the contralateral rule 1 (an addition to the paper) switched
+    off, so that the paper's contralateral influences 2 and 3 are all that couples the sides."""
+    rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": dict(QUIET, settle_s=4.0),
+                           "controller": {"coordination.r1_contra": 0.0}},
                   "grid": {"controller.coordination.r2_contra": [0.0, 0.4],
                            "controller.coordination.r3_contra": [0.0]}}, tmp_path)
     off = next(r for r in rows if r["controller.coordination.r2_contra"] == 0.0)

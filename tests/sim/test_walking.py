@@ -182,17 +182,21 @@ def test_a_released_leg_goes_on_at_the_commanded_speed(tmp_path):
     where it was at about the commanded speed. Without the bound on the power-stroke target
     (movement.max_lead) the target integrated on through the hold, 0.22 m behind the foot,
     and the released leg struck back at about 0.6 m/s, past its PEP, whatever rule 1 said."""
-    v, t_hold, hold = 0.22, 8.45, 1.0
-    held, out = _run(tmp_path, "held", duration_s=11.0, speed_mps=v,
+    v, hold = 0.22, 1.0
+    _, out0 = _run(tmp_path, "free", duration_s=10.0, speed_mps=v)
+    s0 = analysis.as_series(out0)
+    l1 = analysis.LEGS.index("L1")
+    td = [k for k in range(1, s0.n) if s0.t[k] > 8.0 and s0.swing[l1, k - 1] and not s0.swing[l1, k]][0]
+    t_hold = round(float(s0.t[td]) + 0.03, 2)  # early in a power stroke: the PEP cannot pass the foot
+    held, out = _run(tmp_path, "held", duration_s=t_hold + hold + 1.5, speed_mps=v,
                      perturbation=[{"leg": "L1", "t_s": t_hold, "duration_s": hold}])
     assert held["falls"] == 0
     s = analysis.as_series(out)
-    l1 = analysis.LEGS.index("L1")
     k0, k1 = int(round((t_hold + hold) / s.dt)), int(round((t_hold + hold + 0.2) / s.dt))
     assert not s.swing[l1, k0 - 5:k0].any(), "L1 should be in its power stroke at the release"
     stance = ~s.swing[l1, k0:k1]
     speed = -np.diff(s.foot_x[l1, k0:k1])[stance[1:]] / s.dt
-    assert speed.size > 5
+    assert speed.size >= 4  # a few ticks of power stroke: rule 2 may have put its PEP near the foot
     assert speed.max() < 2.0 * v, f"released foot moved back at {speed.max():.2f} m/s"
 
 

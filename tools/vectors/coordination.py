@@ -45,6 +45,8 @@ F_R4 = 1 << 5
 F_R4_CLIP = 1 << 6
 F_PEP_CLIP_LO = 1 << 7
 F_PEP_CLIP_HI = 1 << 8
+F_R1_CONTRA = 1 << 9
+F_R3_CONTRA_BACK = 1 << 10  # the lower branch of the contralateral ramp (r3_contra_min)
 
 
 
@@ -121,8 +123,12 @@ def contributions(cfg, co, nb, v):
         f |= F_R2_CONTRA
     if ros is not None and C.rule3_ipsi(cfg, v, ros) != 0.0:
         f |= F_R3_IPSI
+    if con is not None and C.rule1(cfg, c["r1_contra"], con) != 0.0:
+        f |= F_R1_CONTRA
     if con is not None and C.rule3_contra(cfg, v, con) != 0.0:
         f |= F_R3_CONTRA
+        if C.rule3_contra(cfg, v, con) < 0.0:
+            f |= F_R3_CONTRA_BACK
     if ros is not None and C.rule4(cfg, v, ros) != 0.0:
         f |= F_R4
         if C.rule4(cfg, v, ros) == c["r4_max"]:
@@ -157,17 +163,17 @@ def main(out):
     for name, val in (("R1", F_R1), ("R2_IPSI", F_R2_IPSI), ("R2_CONTRA", F_R2_CONTRA),
                       ("R3_IPSI", F_R3_IPSI), ("R3_CONTRA", F_R3_CONTRA), ("R4", F_R4),
                       ("R4_CLIP", F_R4_CLIP), ("PEP_CLIP_LO", F_PEP_CLIP_LO),
-                      ("PEP_CLIP_HI", F_PEP_CLIP_HI)):
+                      ("PEP_CLIP_HI", F_PEP_CLIP_HI), ("R1_CONTRA", F_R1_CONTRA),
+                      ("R3_CONTRA_BACK", F_R3_CONTRA_BACK)):
         w(f"#define CV_F_{name} {val}u")
-    cfg0 = A.default_config(RECEIVERS[0])
-    c = cfg0["coordination"]
-    m = cfg0["movement"]
-    w("/* the float model's config (Q16), checked against wn_config_default */")
-    items = [("pep_x", m["pep_x"]), ("aep_x", m["aep_x"])]
-    items += [(n, c[n]) for n in COORDINATION_PARAMS]
-    for name, val in items:
-        w(f"#define CV_CFG_{name.upper()} ({q16(val)})")
-    w(f"#define CV_CFG_CONTROL_PERIOD_MS {m['control_period_ms']}")
+    cfgs = [A.default_config(r) for r in RECEIVERS]  # some weights differ per segment
+    w("/* the float model's config per receiver (Q16), checked against wn_config_default */")
+    fields = [("pep_x", "movement"), ("aep_x", "movement")]
+    fields += [(n, "coordination") for n in COORDINATION_PARAMS]
+    for name, part in fields:
+        vals = ", ".join(str(q16(cf[part][name])) for cf in cfgs)
+        w(f"static const int32_t CV_CFG_{name.upper()}[CV_NRECV] = {{{vals}}};")
+    w(f"#define CV_CFG_CONTROL_PERIOD_MS {cfgs[0]['movement']['control_period_ms']}")
     w("typedef struct { uint8_t valid, swing, gc; int32_t foot_x, foot_z, pep_x; uint16_t ms; } cv_nb_t;")
     w("typedef struct { int32_t v; cv_nb_t nb[6]; int32_t shift[4], pep_x, aep_x; uint16_t flags; } cv_row_t;")
     w("static const uint8_t CV_RECV[CV_NRECV] = {%s};" % ",".join(map(str, RECEIVERS)))

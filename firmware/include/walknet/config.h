@@ -52,6 +52,8 @@ typedef struct {
     wn_q16_t r1_ipsi;          /* PEP shift while the caudal leg swings (< 0: backwards), m */
     wn_q16_t r1_rostral;       /* the same while the rostral leg swings (an addition to the
                                 * paper, whose rule 1 acts rostrally only: docs/firmware.md), m */
+    wn_q16_t r1_contra;        /* the same while the contralateral leg swings (an addition to
+                                * the paper, as in the later Walknet: docs/firmware.md), m */
     wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1 */
     wn_q16_t r2_contra;        /* the same from the contralateral leg of the segment, 1 */
     wn_q16_t bp_tau_low_ms;    /* band-pass (Fig 6): low-pass time constant 1/x_L, ms (Q16) */
@@ -62,6 +64,8 @@ typedef struct {
     wn_q16_t r3_contra;        /* largest forward PEP shift from the contralateral leg, m */
     wn_q16_t r3_contra_start;  /* fraction of the contralateral stance travel where it starts */
     wn_q16_t r3_contra_v;      /* linear dependence of the contralateral rule 3 on v, 1/(m/s) */
+    wn_q16_t r3_contra_min;    /* lower clip of the contralateral NL ramp (<= 0: a sender early
+                                * in its stance moves the PEP back), in units of r3_contra, 1 */
     wn_q16_t r4_gain;          /* AEP follows the rostral foot: gain on its offset, 1 */
     wn_q16_t r4_v;             /* the rule 4 gain grows linearly with v (LC of Fig 5), s/m */
     wn_q16_t r4_max;           /* clip of the positive AEP shift, m */

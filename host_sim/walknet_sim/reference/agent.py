@@ -30,8 +30,9 @@ def default_config(leg):
     L = 0.080
     coord = {
         "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
-        "r1_rostral": -0.020,       # 0.25 L back while the rostral leg swings (an addition)
-        "r2_ipsi": 0.500,           # gain on the rectified band-pass output
+        "r1_rostral": -0.050,       # 0.625 L back while the rostral leg swings (an addition)
+        "r1_contra": -0.030,        # 0.375 L back while the contralateral leg swings (an addition)
+        "r2_ipsi": 1.500 if seg == 0 else 1.000,  # gain on the rectified band-pass output
         "r2_contra": 0.400,
         "bp_tau_low_ms": 40.0,
         "bp_tau_high_ms": 120.0,
@@ -41,6 +42,7 @@ def default_config(leg):
         "r3_contra": 0.030,
         "r3_contra_start": 0.500,
         "r3_contra_v": 2.000,       # threshold falls by this per m/s
+        "r3_contra_min": -1.000,    # lower clip of the contralateral ramp, units of r3_contra
         "r3_width": 0.250,          # width of the NL ramp, stance fraction
         "r4_gain": 0.125,
         "r4_v": 0.500,             # gain grows by this per m/s (LC), s/m

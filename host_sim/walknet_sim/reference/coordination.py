@@ -59,12 +59,12 @@ def rule2_output(w, s, bp_out):
     return w * max(bp_out, 0.0)
 
 
-def _ramp(cfg, gain, frac, threshold):
+def _ramp(cfg, gain, frac, threshold, lo=0.0):
     """The NL characteristic of Fig 5: a ramp of width r3_width starting at the
-    threshold, clipped to [0, gain] (gain is the largest shift in m)."""
+    threshold, clipped to [lo * gain, gain] (gain is the largest shift in m)."""
     c = cfg["coordination"]
     r = (frac - threshold) / c["r3_width"]
-    return gain * min(max(r, 0.0), 1.0)
+    return gain * min(max(r, lo), 1.0)
 
 
 def rule3_ipsi(cfg, v, s):
@@ -79,12 +79,14 @@ def rule3_ipsi(cfg, v, s):
 
 
 def rule3_contra(cfg, v, s):
-    """Contralateral rule 3: the same ramp, threshold linear in v."""
+    """Contralateral rule 3: the same ramp, threshold linear in v, clipped below at
+    r3_contra_min (< 0: a sender early in its stance moves the PEP back)."""
     c = cfg["coordination"]
     if c["r3_contra"] == 0.0 or _get(s, "swing") or not _get(s, "ground_contact"):
         return 0.0
     th = c["r3_contra_start"] - c["r3_contra_v"] * v
-    return _ramp(cfg, c["r3_contra"], stance_fraction(cfg, _get(s, "foot_x")), th)
+    return _ramp(cfg, c["r3_contra"], stance_fraction(cfg, _get(s, "foot_x")), th,
+                 c["r3_contra_min"])
 
 
 def rule4(cfg, v, s):
@@ -135,6 +137,7 @@ class Coordination:
             s[0] += rule1(cfg, c["r1_ipsi"], e_cau)
             s[1] += rule2_output(c["r2_ipsi"], e_cau, bp_cau)
         if e_con is not None:
+            s[0] += rule1(cfg, c["r1_contra"], e_con)  # an addition to the paper
             s[1] += rule2_output(c["r2_contra"], e_con, bp_con)
             s[2] += rule3_contra(cfg, v, e_con)
         if e_ros is not None:
