@@ -64,8 +64,8 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
      * either. Without it, a rule-2 pulse from the leg behind could start a middle leg's swing
      * during its front neighbour's, and random starts at fast speed kept front and middle legs
      * swinging together for seconds (docs/experiments.md, experiment 4). */
-    c->r1_rostral = WN_Q16_MILLI(-50);     /* -0.625 L, nearly as strong as rule 1 from behind: the
-                                            * rule-2 pulse below would outweigh less */
+    c->r1_rostral = WN_Q16_MILLI(-50);     /* -0.625 L: the stronger rule-2 pulse below
+                                            * outweighed -0.25 L after a held front leg */
     /* Not in the paper either (its contralateral influences are 2 and 3), but in the later
      * Walknet: a leg does not start its return stroke while its contralateral partner swings.
      * With the lower branch of the contralateral rule 3 (r3_contra_min) it inhibits a leg
