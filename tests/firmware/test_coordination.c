@@ -76,6 +76,15 @@ static wn_q16_t run(rx_t *r, const wn_neighbour_table_t *nb, int n, wn_q16_t v)
     return r->c.pep_x;
 }
 
+/* Put one sender in the given state, run one tick, return the receiver's rule-3 shift. */
+static wn_q16_t shift3_after(rx_t *r, wn_neighbour_table_t *nb, wn_leg_id_t sender,
+                             wn_leg_state_t st)
+{
+    nb->leg[sender].state = st;
+    run(r, nb, 1, V_MID);
+    return r->c.shift[2];
+}
+
 static void test_neighbour_relations(void **state)
 {
     (void)state;
@@ -205,15 +214,9 @@ static void test_rule3_ipsi(void **state)
     neutral(&nb);
     nb.leg[WN_LEG_R2].state = swinging(); /* keep contralateral rule 3 out of shift 2 */
     rx_init(&a, WN_LEG_L2);
-    nb.leg[WN_LEG_L1].state = stance_at(MM(30));
-    run(&a, &nb, 1, V_MID);
-    early = a.c.shift[2];
-    nb.leg[WN_LEG_L1].state = stance_at(MM(-35));
-    run(&a, &nb, 1, V_MID);
-    late = a.c.shift[2];
-    nb.leg[WN_LEG_L1].state = swinging();
-    run(&a, &nb, 1, V_MID);
-    lifted = a.c.shift[2];
+    early = shift3_after(&a, &nb, WN_LEG_L1, stance_at(MM(30)));
+    late = shift3_after(&a, &nb, WN_LEG_L1, stance_at(MM(-35)));
+    lifted = shift3_after(&a, &nb, WN_LEG_L1, swinging());
     assert_true(late > early);
     assert_true(late > MM(10));
     assert_int_equal(lifted, 0);
@@ -286,23 +289,15 @@ static void test_rule3_contra_holds_back_early(void **state)
     nb.leg[WN_LEG_L2].state = swinging(); /* keep rule 2 from L2 out, rule 1 is in shift 0 */
     rx_init(&f, WN_LEG_L1);
     assert_int_equal(f.cfg.coordination.r3_contra, r3);
-    nb.leg[WN_LEG_R1].state = stance_at(MM(40)); /* just touched down */
-    run(&f, &nb, 1, V_MID);
-    early = f.c.shift[2];
-    nb.leg[WN_LEG_R1].state = stance_at(MM(0));
-    run(&f, &nb, 1, V_MID);
-    mid = f.c.shift[2];
-    nb.leg[WN_LEG_R1].state = stance_at(MM(-38));
-    run(&f, &nb, 1, V_MID);
-    late = f.c.shift[2];
+    early = shift3_after(&f, &nb, WN_LEG_R1, stance_at(MM(40))); /* just touched down */
+    mid = shift3_after(&f, &nb, WN_LEG_R1, stance_at(MM(0)));
+    late = shift3_after(&f, &nb, WN_LEG_R1, stance_at(MM(-38)));
     assert_true(early < 0);
     assert_true(early >= wn_mul(f.cfg.coordination.r3_contra_min, r3));
     assert_int_equal(early, -r3); /* f = 0 is more than r3_width below the threshold 0.26 */
     assert_true(mid > early && late > mid);
     assert_int_equal(late, r3);
-    nb.leg[WN_LEG_R1].state = swinging();
-    run(&f, &nb, 1, V_MID);
-    assert_int_equal(f.c.shift[2], 0);
+    assert_int_equal(shift3_after(&f, &nb, WN_LEG_R1, swinging()), 0);
     /* rule 1 from both: L2 (r1_ipsi) and now R1 (r1_contra) */
     assert_int_equal(f.c.shift[0], f.cfg.coordination.r1_ipsi + f.cfg.coordination.r1_contra);
 }
