@@ -38,6 +38,12 @@ static const wn_leg_state_t *entry(const wn_neighbour_table_t *nb, wn_leg_id_t i
     return &nb->leg[id].state;
 }
 
+/* Rule 1: the weight w (< 0: PEP back) while the sender swings or has no GC. */
+static wn_q16_t rule1(wn_q16_t w, const wn_leg_state_t *s)
+{
+    return sender_in_stance(s) ? 0 : w;
+}
+
 /* Rule 2 input: the sender's position against its default PEP, gated by its GC. */
 static wn_q16_t rule2_input(const wn_config_t *cfg, const wn_leg_state_t *s)
 {
@@ -134,22 +140,16 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     bp_con = wn_bandpass_step(&c->bp_contra, rule2_input(cfg, con), p->bp_tau_low_ms,
                               p->bp_tau_high_ms, dt);
     if (cau != 0) {
-        if (cau->swing || !cau->ground_contact) {
-            s[0] = p->r1_ipsi;
-        }
+        s[0] = wn_add(s[0], rule1(p->r1_ipsi, cau));
         s[1] = wn_add(s[1], rule2_output(p->r2_ipsi, cau, bp_cau));
     }
     if (con != 0) {
-        if (con->swing || !con->ground_contact) {
-            s[0] = wn_add(s[0], p->r1_contra);
-        }
+        s[0] = wn_add(s[0], rule1(p->r1_contra, con));
         s[1] = wn_add(s[1], rule2_output(p->r2_contra, con, bp_con));
         s[2] = wn_add(s[2], rule3_contra(cfg, v, con));
     }
     if (ros != 0) {
-        if (ros->swing || !ros->ground_contact) {
-            s[0] = wn_add(s[0], p->r1_rostral);
-        }
+        s[0] = wn_add(s[0], rule1(p->r1_rostral, ros));
         s[2] = wn_add(s[2], rule3_ipsi(cfg, v, ros));
         s[3] = rule4(cfg, v, ros);
     }

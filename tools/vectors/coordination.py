@@ -125,10 +125,11 @@ def contributions(cfg, co, nb, v):
         f |= F_R3_IPSI
     if con is not None and C.rule1(cfg, c["r1_contra"], con) != 0.0:
         f |= F_R1_CONTRA
-    if con is not None and C.rule3_contra(cfg, v, con) != 0.0:
+    r3c = C.rule3_contra(cfg, v, con) if con is not None else 0.0
+    if r3c != 0.0:
         f |= F_R3_CONTRA
-        if C.rule3_contra(cfg, v, con) < 0.0:
-            f |= F_R3_CONTRA_BACK
+    if r3c < 0.0:
+        f |= F_R3_CONTRA_BACK
     if ros is not None and C.rule4(cfg, v, ros) != 0.0:
         f |= F_R4
         if C.rule4(cfg, v, ros) == c["r4_max"]:
