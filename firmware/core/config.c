@@ -74,6 +74,11 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
      * tetrapod-like pattern at phase 0.28 was stable at slow speed (docs/experiments.md,
      * experiment 3). */
     c->r1_contra = WN_Q16_MILLI(-30);      /* -0.375 L */
+    /* Not in the paper: each leg sees its neighbours' last tick, so two legs that reach their
+     * PEPs in the same tick both lift, and stay in phase; in the lockstep simulator one
+     * random start kept every contralateral pair in phase for 20 s. Rule 1 one tick ahead
+     * parts such a tie (docs/experiments.md, experiment 4). */
+    c->r1_yield = 1;
     /* Peak about 0.5 L, the later Walknet's value; a front leg has no rostral neighbour
      * whose rule 3 could help it back into its slot after a disturbance, so it gets more. */
     c->r2_ipsi = seg == 0 ? WN_Q16_MILLI(1500) : WN_Q16_MILLI(1000);
@@ -221,6 +226,10 @@ const char *wn_config_check(const wn_config_t *cfg)
     };
     const int32_t top_v[] = {(int32_t)cfg->state_net, (int32_t)cfg->mmc_iterations,
                              cfg->mmc_tol, (int32_t)cfg->stale_after_ms};
+    const int32_t flag_v[] = {(int32_t)c->r1_yield};
+    static const wn_range_t flag_r[] = {
+        {"coordination.r1_yield", 0, 1},
+    };
     const wn_range_t top_r[] = {
         {"state_net", (int32_t)WN_STATE_NET_EXCITATORY, (int32_t)WN_STATE_NET_MIXED},
         {"mmc_iterations", 1, 64},
@@ -231,6 +240,9 @@ const char *wn_config_check(const wn_config_t *cfg)
     bad = check_ranges(move_v, move_r, sizeof move_r / sizeof move_r[0]);
     if (bad == NULL) {
         bad = check_ranges(coord_v, coord_r, sizeof coord_r / sizeof coord_r[0]);
+    }
+    if (bad == NULL) {
+        bad = check_ranges(flag_v, flag_r, sizeof flag_r / sizeof flag_r[0]);
     }
     if (bad == NULL) {
         bad = check_ranges(top_v, top_r, sizeof top_r / sizeof top_r[0]);

@@ -21,6 +21,13 @@
  *                           zero while the sender is lifted (clipped in the positive
  *                           range only, as the paper says)
  * PEP = clamp(pep0 + s1 + s2 + s3, pep_min_x, AEP - min_step); AEP = aep0 + s4.
+ * Rule 1 one tick ahead (r1_yield, an addition): a leg sees its neighbours' states of the
+ * last tick, so two legs that reach their PEPs in the same tick would both lift before
+ * either could inhibit the other (and stay in phase: the lockstep simulator aligns every
+ * tick exactly). wn_coordination_yield() tells the agent that a sender whose rule 1
+ * inhibits this leg is about to lift: in stance, its foot within one tick of stance travel
+ * (v dt) of the PEP it broadcast. The priority goes one way only, so that two legs never
+ * both wait: caudal before rostral (the direction of the paper's rule 1), left before right.
  * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
  */
 #include "walknet/coordination.h"
@@ -107,6 +114,32 @@ static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *
     mid = wn_mul(wn_add(m->aep_x, m->pep_x), WN_Q16_HALF);
     off = wn_mul(wn_add(c->r4_gain, wn_mul(c->r4_v, v)), wn_sub(s->foot_x, mid));
     return wn_min(off, c->r4_max);
+}
+
+/* The sender will start its return stroke in this tick (see the header comment). */
+static int sender_lifts_now(const wn_config_t *cfg, const wn_leg_state_t *s, wn_q16_t v)
+{
+    wn_q16_t travel;
+    if (s == 0 || !sender_in_stance(s)) {
+        return 0;
+    }
+    /* v (m/s) times one tick (ms): |v| <= 2^15 m/s, dt <= 100 ms, so no overflow */
+    travel = (wn_q16_t)(((int64_t)v * cfg->movement.control_period_ms) / 1000);
+    return wn_sub(s->foot_x, travel) <= s->pep_x;
+}
+
+int wn_coordination_yield(const wn_config_t *cfg, const wn_neighbour_table_t *nb, wn_q16_t v)
+{
+    const wn_coordination_params_t *p = &cfg->coordination;
+    const wn_leg_id_t leg = cfg->leg;
+    if (!p->r1_yield) {
+        return 0;
+    }
+    if (p->r1_ipsi != 0 && sender_lifts_now(cfg, entry(nb, wn_leg_caudal(leg)), v)) {
+        return 1;
+    }
+    return p->r1_contra != 0 && leg >= WN_LEG_R1 &&
+           sender_lifts_now(cfg, entry(nb, wn_leg_contralateral(leg)), v);
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)

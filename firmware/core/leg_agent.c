@@ -27,6 +27,11 @@
  * stroke starts no new return stroke before the foot has moved BLOCKED_BACK back from
  * where it gave up (even if it is behind its PEP), so that a leg that stays blocked does
  * not flap between the two states. Both are additions to the paper (docs/firmware.md).
+ * Rule 1 one tick ahead (coordination.c): a leg whose PEP unit would fire in the tick in
+ * which a sender with priority starts its return stroke waits that one tick, and never two
+ * in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
+ * own rule 1) delays it by at most one tick; from the next tick on the sender's swing
+ * holds it through rule 1 itself (an addition to the paper).
  * Units: m, rad, m/s, ms; Q16.
  */
 #include "walknet/agent.h"
@@ -92,6 +97,12 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     }
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
                   (!a->after_block || foot.x <= wn_sub(a->block_x, BLOCKED_BACK));
+    if (pep_reached && !a->yielded && wn_coordination_yield(cfg, nb, v)) {
+        pep_reached = 0;
+        a->yielded = 1;
+    } else {
+        a->yielded = 0;
+    }
     ground_missed = a->move.lowering && !gc &&
                     foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
                                                    cfg->movement.ground_search)),

@@ -48,22 +48,30 @@ static void leg_start(leg_t *l, wn_leg_id_t id, int x_mm, int z_mm)
     l->now = 0;
 }
 
-static wn_agent_output_t leg_tick(leg_t *l, int walk, int speed_mm_s)
+/* One tick of the ideal plant with the given neighbour table. */
+static wn_agent_output_t leg_tick_nb(leg_t *l, int walk, int speed_mm_s,
+                                     const wn_neighbour_table_t *nb)
 {
     wn_sensors_t s;
     wn_body_command_t cmd;
-    wn_neighbour_table_t nb;
     wn_agent_output_t out;
     wn_vec2_t foot = wn_dk_foot(&l->a.cfg.geometry, l->q);
-    memset(&nb, 0, sizeof(nb));
     memcpy(s.joint_angle, l->q, sizeof(s.joint_angle));
     s.ground_contact = foot.z <= -l->a.cfg.movement.stance_height + MM(1) / 2;
     cmd.walk = (uint8_t)walk;
     cmd.speed = MM(speed_mm_s);
-    wn_agent_step(&l->a, l->now, &s, &cmd, &nb, &out);
+    wn_agent_step(&l->a, l->now, &s, &cmd, nb, &out);
     memcpy(l->q, out.joint_target, sizeof(l->q));
     l->now += l->a.cfg.movement.control_period_ms;
     return out;
+}
+
+/* One tick alone (no neighbour heard). */
+static wn_agent_output_t leg_tick(leg_t *l, int walk, int speed_mm_s)
+{
+    wn_neighbour_table_t nb;
+    memset(&nb, 0, sizeof(nb));
+    return leg_tick_nb(l, walk, speed_mm_s, &nb);
 }
 
 static void test_oscillates_between_aep_and_pep(void **state)
@@ -232,6 +240,99 @@ static void test_blocked_sliding_return_stroke_ends(void **state)
     assert_true(swing_ticks <= 31); /* and then at once */
 }
 
+/* Two contralateral legs (L2, R2) that start at the same x and hear each other's last
+ * tick reach their PEPs in the same tick. Without rule 1 one tick ahead both lift in that
+ * tick (neither can see the other coming) and swing together; with it the right leg waits
+ * for the left one, and rule 1 then holds it through the left leg's swing: no overlap.
+ * Returns the lift-off ticks and the left leg's touchdown tick. */
+static void contralateral_pair(int r1_yield, int *lo_left, int *lo_right, int *td_left)
+{
+    leg_t l, r;
+    wn_neighbour_table_t nb_l, nb_r;
+    int k;
+    memset(&nb_l, 0, sizeof(nb_l));
+    memset(&nb_r, 0, sizeof(nb_r));
+    leg_start(&l, WN_LEG_L2, 20, -110);
+    leg_start(&r, WN_LEG_R2, 20, -110);
+    l.a.cfg.coordination.r1_yield = (uint8_t)r1_yield;
+    r.a.cfg.coordination.r1_yield = (uint8_t)r1_yield;
+    *lo_left = *lo_right = *td_left = -1;
+    for (k = 0; k < 400 && (*lo_right < 0 || *td_left < 0); k++) {
+        wn_agent_output_t ol = leg_tick_nb(&l, 1, 100, &nb_l);
+        wn_agent_output_t or_ = leg_tick_nb(&r, 1, 100, &nb_r);
+        if (ol.own.swing && *lo_left < 0) {
+            *lo_left = k;
+        }
+        if (!ol.own.swing && *lo_left >= 0 && *td_left < 0) {
+            *td_left = k;
+        }
+        if (or_.own.swing && *lo_right < 0) {
+            *lo_right = k;
+        }
+        /* the bus: each hears the other's state of this tick at its next tick */
+        nb_l.leg[WN_LEG_R2].state = or_.own;
+        nb_l.leg[WN_LEG_R2].valid = 1;
+        nb_r.leg[WN_LEG_L2].state = ol.own;
+        nb_r.leg[WN_LEG_L2].valid = 1;
+    }
+}
+
+static void test_rule1_one_tick_ahead_parts_a_tie(void **state)
+{
+    int lo_l, lo_r, td_l;
+    (void)state;
+    contralateral_pair(0, &lo_l, &lo_r, &td_l);
+    assert_true(lo_l > 0);
+    assert_int_equal(lo_r, lo_l); /* the tie: the same tick */
+    contralateral_pair(1, &lo_l, &lo_r, &td_l);
+    printf("contralateral tie: left lifts at tick %d, lands at %d; right lifts at %d\n", lo_l, td_l, lo_r);
+    assert_true(lo_l > 0);
+    assert_true(td_l > lo_l);
+    assert_true(lo_r >= td_l); /* after the left leg's return stroke, not with it */
+}
+
+/* The wait lasts one tick and never two in a row: a sender that stays behind its PEP
+ * without lifting delays the leg by exactly one tick. Only the PEP that the sender
+ * broadcasts differs between the two runs (rules 2 and 3 read its foot, not its PEP). */
+static int first_liftoff_with(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep)
+{
+    leg_t l;
+    wn_neighbour_table_t nb;
+    int k;
+    memset(&nb, 0, sizeof(nb));
+    nb.leg[sender].valid = 1;
+    nb.leg[sender].state.ground_contact = 1;
+    nb.leg[sender].state.foot_x = MM(20);
+    nb.leg[sender].state.foot_z = MM(-110);
+    nb.leg[sender].state.pep_x = sender_pep;
+    nb.leg[sender].state.ms_since_touchdown = 1000;
+    leg_start(&l, rx, -30, -110);
+    for (k = 0; k < 300; k++) {
+        if (leg_tick_nb(&l, 1, 100, &nb).own.swing) {
+            return k;
+        }
+    }
+    return -1;
+}
+
+static void test_yield_waits_one_tick_only(void **state)
+{
+    int free_lo, lo;
+    (void)state;
+    /* R2 waits for L2 (left before right) and for R3 (caudal before rostral) */
+    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40));
+    lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(20));
+    assert_true(free_lo > 0);
+    assert_int_equal(lo, free_lo + 1);
+    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(-40));
+    assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(20)), free_lo + 1);
+    /* L2 does not wait for R2, nor R2 for its rostral neighbour R1 */
+    free_lo = first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(-40));
+    assert_int_equal(first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(20)), free_lo);
+    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(-40));
+    assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(20)), free_lo);
+}
+
 static void test_config_matches_float_model(void **state)
 {
     wn_config_t c;
@@ -271,6 +372,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.coordination.v_min_log, AV_CFG_V_MIN_LOG);
     assert_int_equal(c.movement.min_swing_ms, AV_CFG_MIN_SWING_MS);
     assert_int_equal(c.mmc_iterations, AV_CFG_MMC_ITERATIONS);
+    assert_int_equal(c.coordination.r1_yield, AV_CFG_R1_YIELD);
 #undef SAME
 }
 
@@ -365,6 +467,8 @@ int main(void)
         cmocka_unit_test(test_walk_off_finishes_swing_then_stands),
         cmocka_unit_test(test_held_leg_gives_up_its_swing_and_stands),
         cmocka_unit_test(test_blocked_sliding_return_stroke_ends),
+        cmocka_unit_test(test_rule1_one_tick_ahead_parts_a_tie),
+        cmocka_unit_test(test_yield_waits_one_tick_only),
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
     };

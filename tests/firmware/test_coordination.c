@@ -134,6 +134,53 @@ static void test_rule1_neighbours_only(void **state)
     }
 }
 
+/* Rule 1 one tick ahead: a sender in stance whose foot is within one tick of stance travel
+ * (v dt = 1.2 mm at 0.12 m/s) of its broadcast PEP is about to lift; only the legs it has
+ * priority over wait (its rostral neighbour; for a left sender its right partner). */
+static void test_rule1_yield_priority(void **state)
+{
+    wn_neighbour_table_t nb;
+    wn_config_t cfg;
+    wn_leg_state_t near = stance_at(MM(-39)), far = stance_at(MM(-38)); /* PEP -40 mm */
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_L2].state = near;
+    wn_config_default(&cfg, WN_LEG_R2);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1); /* left before right */
+    wn_config_default(&cfg, WN_LEG_L1);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1); /* caudal before rostral */
+    wn_config_default(&cfg, WN_LEG_L3);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0); /* L2 is L3's rostral leg */
+    wn_config_default(&cfg, WN_LEG_R1);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0); /* no neighbour of R1 */
+    /* a right sender holds no left leg; the right leg's caudal neighbour does */
+    neutral(&nb);
+    nb.leg[WN_LEG_R2].state = near;
+    wn_config_default(&cfg, WN_LEG_L2);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    wn_config_default(&cfg, WN_LEG_R1);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1);
+    /* one tick of travel and no more; faster walking looks further ahead */
+    nb.leg[WN_LEG_R2].state = far;
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, WN_Q16_MILLI(250)), 1);
+    /* a sender already in its return stroke is rule 1 proper, not this; silent: nothing */
+    nb.leg[WN_LEG_R2].state = swinging();
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    nb.leg[WN_LEG_R2].state = near;
+    nb.leg[WN_LEG_R2].valid = 0;
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    /* off by its flag, and with the weight of the rule it anticipates */
+    nb.leg[WN_LEG_R2].valid = 1;
+    cfg.coordination.r1_yield = 0;
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    neutral(&nb);
+    nb.leg[WN_LEG_L2].state = near;
+    wn_config_default(&cfg, WN_LEG_R2);
+    cfg.coordination.r1_contra = 0;
+    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+}
+
 /* Rule 2: a touchdown of L3 (GC on, foot at the AEP) moves L2's PEP forward for a
  * window, then the influence decays; R3 touching down does it contralaterally for L3. */
 static void test_rule2_pulse_after_touchdown(void **state)
@@ -379,6 +426,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neighbour_relations),
         cmocka_unit_test(test_rule1_neighbours_only),
+        cmocka_unit_test(test_rule1_yield_priority),
         cmocka_unit_test(test_rule2_pulse_after_touchdown),
         cmocka_unit_test(test_rule3_ipsi),
         cmocka_unit_test(test_rule3_speed_dependence),

@@ -16,6 +16,10 @@
  * contribution and each C shift non-zero, the lower branch of the contralateral rule 3
  * and the contralateral rule 1 included), and the neighbour structure must show: no
  * rule 4 for a front leg, no rule 2 from behind for a hind leg.
+ * Rule 1 one tick ahead (wn_coordination_yield): the same answer as the float model on
+ * every tick, except where a sender's foot lies within 1 LSB of the boundary (the one tick
+ * of travel v dt is truncated to an LSB in the C); the front and the middle receiver wait
+ * on some ticks, the left hind leg (no caudal neighbour, left before right) never.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -108,6 +112,55 @@ static int count_flag(int r, unsigned flag)
     return n;
 }
 
+/* A priority sender of this receiver whose foot is within 1 LSB of the yield boundary
+ * foot_x - v dt == pep_x (where the float and the truncated Q16 travel may differ). */
+static int yield_boundary(const wn_config_t *cfg, const wn_neighbour_table_t *nb, wn_q16_t v)
+{
+    const wn_leg_id_t ids[2] = {wn_leg_caudal(cfg->leg), wn_leg_contralateral(cfg->leg)};
+    const wn_q16_t travel = (wn_q16_t)(((int64_t)v * cfg->movement.control_period_ms) / 1000);
+    int i;
+    for (i = 0; i < 2; i++) {
+        if (ids[i] < WN_LEG_COUNT && nb->leg[ids[i]].valid) {
+            const wn_leg_state_t *s = &nb->leg[ids[i]].state;
+            if (abs(s->foot_x - travel - s->pep_x) <= 1) {
+                return 1;
+            }
+        }
+    }
+    return 0;
+}
+
+static void test_yield_against_float_model(void **state)
+{
+    int r;
+    (void)state;
+    for (r = 0; r < CV_NRECV; r++) {
+        const wn_leg_id_t leg = (wn_leg_id_t)CV_RECV[r];
+        wn_config_t cfg;
+        int k, waits = 0, boundary = 0;
+        wn_config_default(&cfg, leg);
+        for (k = 0; k < CV_TICKS; k++) {
+            const cv_row_t *row = &CV_ROWS[r][k];
+            wn_neighbour_table_t nb;
+            int y;
+            load_table(&nb, row);
+            y = wn_coordination_yield(&cfg, &nb, row->v);
+            waits += y;
+            if (y != row->yield) {
+                assert_true(yield_boundary(&cfg, &nb, row->v));
+                boundary++;
+            }
+        }
+        printf("rule 1 one tick ahead, %s: %d ticks of waiting, %d at a 1-LSB boundary\n",
+               wn_leg_name(leg), waits, boundary);
+        if (leg == WN_LEG_L3) {
+            assert_int_equal(waits, 0);
+        } else {
+            assert_true(waits >= 10);
+        }
+    }
+}
+
 static void test_against_float_model(void **state)
 {
     int r;
@@ -177,6 +230,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
+        cmocka_unit_test(test_yield_against_float_model),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -53,6 +53,19 @@ def test_random_starts_become_regular_within_five_steps(tmp_path):
     assert len(ok) >= 9, [(r["start.seed"], r["steps_to_regular"], r["falls"]) for r in rows]
 
 
+def test_a_start_that_ties_the_contralateral_pairs_is_parted_by_rule1_one_tick_ahead(tmp_path):
+    """The start that experiment 4 found (seed 99 at 0.05 m/s): both hind legs lift in the
+    same tick, and without rule 1 one tick ahead (r1_yield = 0) every contralateral pair then
+    stays in phase for the whole run; with it the walk is regular within 5 steps."""
+    rows = _rows({"base": {"duration_s": 20.0, "speed_mps": 0.05, "output": QUIET,
+                           "start": {"mode": "random", "seed": 99}},
+                  "grid": {"controller.coordination.r1_yield": [0, 1]}}, tmp_path)
+    by = {r["controller.coordination.r1_yield"]: r for r in rows}
+    assert not starts.success(by[0]), by[0]["steps_to_regular"]
+    assert starts.success(by[1]), by[1]["steps_to_regular"]
+    assert by[1]["phase_contralateral.R3/L3.phase"] == pytest.approx(0.5, abs=0.1)
+
+
 def test_ground_a_low_obstacle_is_crossed_and_one_above_the_hips_is_not(tmp_path):
     out = {}
     for h in (0.03, 0.15):

@@ -89,6 +89,7 @@ def main(out):
         w(f"#define AV_CFG_{name.upper()} ({q16(val)})")
     w(f"#define AV_CFG_MIN_SWING_MS {m['min_swing_ms']}")
     w(f"#define AV_CFG_MMC_ITERATIONS {cfg['mmc_iterations']}")
+    w(f"#define AV_CFG_R1_YIELD {c['r1_yield']}")
     w("typedef struct { uint8_t valid, swing, gc; int32_t foot_x, foot_z, pep_x; uint16_t ms; } av_nb_t;")
     w("typedef struct { uint32_t now; int32_t q[3]; uint8_t gc, walk; int32_t speed; av_nb_t nb[6];")
     w("  uint8_t swing; int32_t pep_x, aep_x, tx, tz, jt[3]; } av_row_t;")

@@ -15,7 +15,10 @@ fed the rounded values, so only the arithmetic of the C is measured.
 tests/firmware/test_coordination_vectors.c replays the inputs to the C module.
 
 Per row the header also carries which float-model rule contributions were non-zero
-(CV_F_* flags), so the test can check that the sequence exercises every mechanism.
+(CV_F_* flags), so the test can check that the sequence exercises every mechanism, and
+the float model's answer to "is a sender with priority about to lift?" (rule 1 one tick
+ahead, Coordination.yield_): the scripted senders broadcast the end of their stance as
+their PEP, so each of their lift-offs is announced one tick ahead.
 
 usage: coordination.py OUT.h
 """
@@ -151,7 +154,8 @@ def run(recv):
         v = dq(speed(now))
         nb = [sender(i, recv, now, v) for i in range(6)]
         co.step(nb, v)
-        rows.append((v, nb, list(co.shift), co.pep_x, co.aep_x, contributions(cfg, co, nb, v)))
+        rows.append((v, nb, list(co.shift), co.pep_x, co.aep_x, contributions(cfg, co, nb, v),
+                     int(co.yield_(nb, v))))
     return cfg, rows
 
 
@@ -176,21 +180,22 @@ def main(out):
         w(f"static const int32_t CV_CFG_{name.upper()}[CV_NRECV] = {{{vals}}};")
     w(f"#define CV_CFG_CONTROL_PERIOD_MS {cfgs[0]['movement']['control_period_ms']}")
     w("typedef struct { uint8_t valid, swing, gc; int32_t foot_x, foot_z, pep_x; uint16_t ms; } cv_nb_t;")
-    w("typedef struct { int32_t v; cv_nb_t nb[6]; int32_t shift[4], pep_x, aep_x; uint16_t flags; } cv_row_t;")
+    w("typedef struct { int32_t v; cv_nb_t nb[6]; int32_t shift[4], pep_x, aep_x; uint16_t flags; "
+      "uint8_t yield; } cv_row_t;")
     w("static const uint8_t CV_RECV[CV_NRECV] = {%s};" % ",".join(map(str, RECEIVERS)))
     w("static const cv_row_t CV_ROWS[CV_NRECV][CV_TICKS] = {")
     for recv in RECEIVERS:
         _, rows = run(recv)
         w("{")
-        for v, nb, sh, pep, aep, fl in rows:
+        for v, nb, sh, pep, aep, fl, yd in rows:
             nbs = ",".join(
                 "{%d,%d,%d,%d,%d,%d,%d}" % (e["valid"], e["state"]["swing"],
                                             e["state"]["ground_contact"], q16(e["state"]["foot_x"]),
                                             q16(e["state"]["foot_z"]), q16(e["state"]["pep_x"]),
                                             e["state"]["ms_since_touchdown"])
                 for e in nb)
-            w("{%d,{%s},{%s},%d,%d,%du}," % (q16(v), nbs, ",".join(str(q16(s)) for s in sh),
-                                           q16(pep), q16(aep), fl))
+            w("{%d,{%s},{%s},%d,%d,%du,%d}," % (q16(v), nbs, ",".join(str(q16(s)) for s in sh),
+                                              q16(pep), q16(aep), fl, yd))
         w("},")
     w("};\n#endif")
     Path(out).parent.mkdir(parents=True, exist_ok=True)

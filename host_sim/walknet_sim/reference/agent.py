@@ -32,6 +32,7 @@ def default_config(leg):
         "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
         "r1_rostral": -0.050,       # 0.625 L back while the rostral leg swings (an addition)
         "r1_contra": -0.030,        # 0.375 L back while the contralateral leg swings (an addition)
+        "r1_yield": 1,              # rule 1 one tick ahead (an addition): wait for a sender about to lift
         "r2_ipsi": 1.500 if seg == 0 else 1.000,  # gain on the rectified band-pass output
         "r2_contra": 0.400,
         "bp_tau_low_ms": 40.0,
@@ -105,6 +106,7 @@ class Agent:
         self.left_ground = 0
         self.after_block = False
         self.block_x = 0.0
+        self.yielded = False
         self.steps = 0
 
     def step(self, now, joint_angle, ground_contact, walk, speed, nb):
@@ -133,6 +135,11 @@ class Agent:
         # after a blocked return stroke, the next starts only once the foot has moved back
         pep_reached = ((not swing) and walk and foot[0] <= pep_x and
                        (not self.after_block or foot[0] <= self.block_x - BLOCKED_BACK))
+        # rule 1 one tick ahead: wait one tick (never two) for a sender about to lift
+        if pep_reached and not self.yielded and self.coord.yield_(nb, v):
+            pep_reached, self.yielded = False, True
+        else:
+            self.yielded = False
         # a foot lowered to the end of its search without ground ends the return stroke
         ground_missed = (self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)

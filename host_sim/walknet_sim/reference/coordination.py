@@ -101,6 +101,22 @@ def rule4(cfg, v, s):
     return min(gain * (_get(s, "foot_x") - mid), c["r4_max"])
 
 
+def _entry(nb, i):
+    """The state heard from leg i, None if there is none or it is not valid."""
+    if i == NONE or not nb[i]["valid"]:
+        return None
+    return nb[i]["state"]
+
+
+def sender_lifts_now(cfg, v, s):
+    """Rule 1 one tick ahead: the sender, in stance, is within one tick of stance travel
+    (v dt) of the PEP it broadcast, so it starts its return stroke in this tick."""
+    if s is None or _get(s, "swing") or not _get(s, "ground_contact"):
+        return False
+    travel = v * cfg["movement"]["control_period_ms"] / 1000.0
+    return _get(s, "foot_x") - travel <= _get(s, "pep_x")
+
+
 class Coordination:
     """Receiver-side state of the coordination mechanisms of one leg."""
 
@@ -122,12 +138,7 @@ class Coordination:
         s = [0.0, 0.0, 0.0, 0.0]
         cau, ros, con = caudal(leg), rostral(leg), contralateral(leg)
 
-        def entry(i):
-            if i == NONE or not nb[i]["valid"]:
-                return None
-            return nb[i]["state"]
-
-        e_cau, e_ros, e_con = entry(cau), entry(ros), entry(con)
+        e_cau, e_ros, e_con = _entry(nb, cau), _entry(nb, ros), _entry(nb, con)
         # Rule 2: the band-pass nets run every tick; an invalid sender feeds 0.
         x_cau = rule2_input(cfg, e_cau) if e_cau is not None else 0.0
         x_con = rule2_input(cfg, e_con) if e_con is not None else 0.0
@@ -151,3 +162,15 @@ class Coordination:
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
         return self.pep_x, self.aep_x
+
+    def yield_(self, nb, v):
+        """wn_coordination_yield(): a sender with priority over this leg (its caudal leg; for
+        a right leg also the left one) is about to lift; False when r1_yield is off."""
+        cfg = self.cfg
+        c = cfg["coordination"]
+        leg = cfg["leg"]
+        if not c["r1_yield"]:
+            return False
+        if c["r1_ipsi"] != 0.0 and sender_lifts_now(cfg, v, _entry(nb, caudal(leg))):
+            return True
+        return c["r1_contra"] != 0.0 and leg >= 3 and sender_lifts_now(cfg, v, _entry(nb, contralateral(leg)))
