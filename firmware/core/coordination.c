@@ -25,9 +25,12 @@
  * last tick, so two legs that reach their PEPs in the same tick would both lift before
  * either could inhibit the other (and stay in phase: the lockstep simulator aligns every
  * tick exactly). wn_coordination_yield() tells the agent that a sender whose rule 1
- * inhibits this leg is about to lift: in stance, its foot within one tick of stance travel
- * (v dt) of the PEP it broadcast. The priority goes one way only, so that two legs never
- * both wait: caudal before rostral (the direction of the paper's rule 1), left before right.
+ * inhibits this leg is about to lift: in stance, the gap between its foot and the PEP it
+ * broadcast (foot_x - pep_x, m) closes within one tick, at the rate it closed in the last
+ * tick (the foot moves back and the PEP of a leg whose partner moves through its stance
+ * moves forward) but at least one tick of stance travel (v dt). The priority goes one way
+ * only, so that two legs never both wait: caudal before rostral (the direction of the
+ * paper's rule 1), left before right.
  * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
  */
 #include "walknet/coordination.h"
@@ -116,30 +119,40 @@ static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *
     return wn_min(off, c->r4_max);
 }
 
-/* The sender will start its return stroke in this tick (see the header comment). */
-static int sender_lifts_now(const wn_config_t *cfg, const wn_leg_state_t *s, wn_q16_t v)
+/* Will the sender start its return stroke in this tick? (see the header comment); k is its
+ * slot in the receiver's gap memory. Off (0) when w, the weight of the rule 1 it anticipates,
+ * is 0; the memory follows the sender every tick all the same. */
+static int sender_lifts_now(wn_coordination_t *c, int k, const wn_config_t *cfg,
+                            const wn_leg_state_t *s, wn_q16_t v, wn_q16_t w)
 {
-    wn_q16_t travel;
+    wn_q16_t gap, closing;
+    int seen = c->yield_seen[k];
     if (s == 0 || !sender_in_stance(s)) {
+        c->yield_seen[k] = 0;
         return 0;
     }
+    gap = wn_sub(s->foot_x, s->pep_x);
     /* v (m/s) times one tick (ms): |v| <= 2^15 m/s, dt <= 100 ms, so no overflow */
-    travel = (wn_q16_t)(((int64_t)v * cfg->movement.control_period_ms) / 1000);
-    return wn_sub(s->foot_x, travel) <= s->pep_x;
+    closing = (wn_q16_t)(((int64_t)v * cfg->movement.control_period_ms) / 1000);
+    if (seen) {
+        closing = wn_max(closing, wn_sub(c->yield_gap[k], gap));
+    }
+    c->yield_gap[k] = gap;
+    c->yield_seen[k] = 1;
+    return w != 0 && gap <= closing;
 }
 
-int wn_coordination_yield(const wn_config_t *cfg, const wn_neighbour_table_t *nb, wn_q16_t v)
+int wn_coordination_yield(wn_coordination_t *c, const wn_config_t *cfg,
+                          const wn_neighbour_table_t *nb, wn_q16_t v)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
     const wn_leg_id_t leg = cfg->leg;
-    if (!p->r1_yield) {
-        return 0;
-    }
-    if (p->r1_ipsi != 0 && sender_lifts_now(cfg, entry(nb, wn_leg_caudal(leg)), v)) {
-        return 1;
-    }
-    return p->r1_contra != 0 && leg >= WN_LEG_R1 &&
-           sender_lifts_now(cfg, entry(nb, wn_leg_contralateral(leg)), v);
+    /* both senders every tick, so that each one's gap memory stays current */
+    const int cau = sender_lifts_now(c, 0, cfg, entry(nb, wn_leg_caudal(leg)), v, p->r1_ipsi);
+    const int con = sender_lifts_now(c, 1, cfg,
+                                     leg >= WN_LEG_R1 ? entry(nb, wn_leg_contralateral(leg)) : 0,
+                                     v, p->r1_contra);
+    return p->r1_yield && (cau || con);
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
@@ -149,6 +162,10 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
     wn_bandpass_init(&c->bp_contra);
     for (i = 0; i < 4; i++) {
         c->shift[i] = 0;
+    }
+    for (i = 0; i < 2; i++) {
+        c->yield_gap[i] = 0;
+        c->yield_seen[i] = 0;
     }
     c->pep_x = cfg->movement.pep_x;
     c->aep_x = cfg->movement.aep_x;

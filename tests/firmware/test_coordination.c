@@ -134,51 +134,83 @@ static void test_rule1_neighbours_only(void **state)
     }
 }
 
-/* Rule 1 one tick ahead: a sender in stance whose foot is within one tick of stance travel
- * (v dt = 1.2 mm at 0.12 m/s) of its broadcast PEP is about to lift; only the legs it has
- * priority over wait (its rostral neighbour; for a left sender its right partner). */
+/* Rule 1 one tick ahead, asked once of a fresh receiver (no gap heard before). */
+static int yield_once(wn_leg_id_t leg, const wn_neighbour_table_t *nb, wn_q16_t v,
+                      uint8_t r1_yield, wn_q16_t r1_contra)
+{
+    rx_t r;
+    rx_init(&r, leg);
+    r.cfg.coordination.r1_yield = r1_yield;
+    r.cfg.coordination.r1_contra = r1_contra;
+    return wn_coordination_yield(&r.c, &r.cfg, nb, v);
+}
+#define YIELD1(leg, nb, v) yield_once(leg, nb, v, 1, WN_Q16_MILLI(-30))
+
+/* Rule 1 one tick ahead: a sender in stance whose gap to its broadcast PEP closes within one
+ * tick is about to lift (with no gap heard before: one tick of stance travel, v dt = 1.2 mm
+ * at 0.12 m/s); only the legs it has priority over wait (its rostral neighbour; for a left
+ * sender its right partner). */
 static void test_rule1_yield_priority(void **state)
 {
     wn_neighbour_table_t nb;
-    wn_config_t cfg;
     wn_leg_state_t near = stance_at(MM(-39)), far = stance_at(MM(-38)); /* PEP -40 mm */
     (void)state;
     neutral(&nb);
     nb.leg[WN_LEG_L2].state = near;
-    wn_config_default(&cfg, WN_LEG_R2);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1); /* left before right */
-    wn_config_default(&cfg, WN_LEG_L1);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1); /* caudal before rostral */
-    wn_config_default(&cfg, WN_LEG_L3);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0); /* L2 is L3's rostral leg */
-    wn_config_default(&cfg, WN_LEG_R1);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0); /* no neighbour of R1 */
+    assert_int_equal(YIELD1(WN_LEG_R2, &nb, V_MID), 1); /* left before right */
+    assert_int_equal(YIELD1(WN_LEG_L1, &nb, V_MID), 1); /* caudal before rostral */
+    assert_int_equal(YIELD1(WN_LEG_L3, &nb, V_MID), 0); /* L2 is L3's rostral leg */
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0); /* no neighbour of R1 */
     /* a right sender holds no left leg; the right leg's caudal neighbour does */
     neutral(&nb);
     nb.leg[WN_LEG_R2].state = near;
-    wn_config_default(&cfg, WN_LEG_L2);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
-    wn_config_default(&cfg, WN_LEG_R1);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 1);
+    assert_int_equal(YIELD1(WN_LEG_L2, &nb, V_MID), 0);
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 1);
     /* one tick of travel and no more; faster walking looks further ahead */
     nb.leg[WN_LEG_R2].state = far;
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, WN_Q16_MILLI(250)), 1);
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0);
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, WN_Q16_MILLI(250)), 1);
     /* a sender already in its return stroke is rule 1 proper, not this; silent: nothing */
     nb.leg[WN_LEG_R2].state = swinging();
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0);
     nb.leg[WN_LEG_R2].state = near;
     nb.leg[WN_LEG_R2].valid = 0;
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0);
     /* off by its flag, and with the weight of the rule it anticipates */
     nb.leg[WN_LEG_R2].valid = 1;
-    cfg.coordination.r1_yield = 0;
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    assert_int_equal(yield_once(WN_LEG_R1, &nb, V_MID, 0, WN_Q16_MILLI(-30)), 0);
     neutral(&nb);
     nb.leg[WN_LEG_L2].state = near;
-    wn_config_default(&cfg, WN_LEG_R2);
-    cfg.coordination.r1_contra = 0;
-    assert_int_equal(wn_coordination_yield(&cfg, &nb, V_MID), 0);
+    assert_int_equal(yield_once(WN_LEG_R2, &nb, V_MID, 1, 0), 0);
+}
+
+/* The gap closes faster than the foot travels when the sender's PEP moves forward too (its
+ * own partner moving through its stance, rule 3): the rate of the last tick counts. */
+static void test_rule1_yield_follows_the_gap(void **state)
+{
+    wn_neighbour_table_t nb;
+    rx_t r;
+    wn_leg_state_t s = stance_at(MM(-36)); /* gap 4 mm */
+    (void)state;
+    neutral(&nb);
+    rx_init(&r, WN_LEG_R1);
+    nb.leg[WN_LEG_R2].state = s;
+    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
+    s.foot_x = MM(-37);
+    s.pep_x = MM(-39); /* gap 2 mm, closing 2 mm a tick: it lifts in the next */
+    nb.leg[WN_LEG_R2].state = s;
+    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 1);
+    /* the same gap seen first, or after a tick in which the sender was silent: v dt only */
+    rx_init(&r, WN_LEG_R1);
+    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
+    rx_init(&r, WN_LEG_R1);
+    nb.leg[WN_LEG_R2].state = stance_at(MM(-36));
+    (void)wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID);
+    nb.leg[WN_LEG_R2].valid = 0;
+    (void)wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID);
+    nb.leg[WN_LEG_R2].valid = 1;
+    nb.leg[WN_LEG_R2].state = s;
+    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
 }
 
 /* Rule 2: a touchdown of L3 (GC on, foot at the AEP) moves L2's PEP forward for a
@@ -427,6 +459,7 @@ int main(void)
         cmocka_unit_test(test_neighbour_relations),
         cmocka_unit_test(test_rule1_neighbours_only),
         cmocka_unit_test(test_rule1_yield_priority),
+        cmocka_unit_test(test_rule1_yield_follows_the_gap),
         cmocka_unit_test(test_rule2_pulse_after_touchdown),
         cmocka_unit_test(test_rule3_ipsi),
         cmocka_unit_test(test_rule3_speed_dependence),

@@ -16,10 +16,11 @@
  * contribution and each C shift non-zero, the lower branch of the contralateral rule 3
  * and the contralateral rule 1 included), and the neighbour structure must show: no
  * rule 4 for a front leg, no rule 2 from behind for a hind leg.
- * Rule 1 one tick ahead (wn_coordination_yield): the same answer as the float model on
- * every tick, except where a sender's foot lies within 1 LSB of the boundary (the one tick
- * of travel v dt is truncated to an LSB in the C); the front and the middle receiver wait
- * on some ticks, the left hind leg (no caudal neighbour, left before right) never.
+ * Rule 1 one tick ahead (wn_coordination_yield, which follows the senders' gaps from tick to
+ * tick): the same answer as the float model on every tick, except where a sender's gap to
+ * its PEP lies within 1 LSB of one tick of travel v dt (truncated to an LSB in the C); the
+ * front and the middle receiver wait on some ticks, the left hind leg (no caudal
+ * neighbour, left before right) never.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -112,8 +113,8 @@ static int count_flag(int r, unsigned flag)
     return n;
 }
 
-/* A priority sender of this receiver whose foot is within 1 LSB of the yield boundary
- * foot_x - v dt == pep_x (where the float and the truncated Q16 travel may differ). */
+/* A priority sender of this receiver whose gap is within 1 LSB of one tick of travel,
+ * foot_x - pep_x == v dt (where the float and the truncated Q16 travel may differ). */
 static int yield_boundary(const wn_config_t *cfg, const wn_neighbour_table_t *nb, wn_q16_t v)
 {
     const wn_leg_id_t ids[2] = {wn_leg_caudal(cfg->leg), wn_leg_contralateral(cfg->leg)};
@@ -137,14 +138,16 @@ static void test_yield_against_float_model(void **state)
     for (r = 0; r < CV_NRECV; r++) {
         const wn_leg_id_t leg = (wn_leg_id_t)CV_RECV[r];
         wn_config_t cfg;
+        wn_coordination_t co;
         int k, waits = 0, boundary = 0;
         wn_config_default(&cfg, leg);
+        wn_coordination_init(&co, &cfg);
         for (k = 0; k < CV_TICKS; k++) {
             const cv_row_t *row = &CV_ROWS[r][k];
             wn_neighbour_table_t nb;
             int y;
             load_table(&nb, row);
-            y = wn_coordination_yield(&cfg, &nb, row->v);
+            y = wn_coordination_yield(&co, &cfg, &nb, row->v);
             waits += y;
             if (y != row->yield) {
                 assert_true(yield_boundary(&cfg, &nb, row->v));

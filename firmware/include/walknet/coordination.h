@@ -30,6 +30,9 @@ typedef struct {
     wn_q16_t shift[4];        /* the last influences 1..4 (index 0..3), m, for diagnostics */
     wn_q16_t pep_x;           /* resulting thresholds, m */
     wn_q16_t aep_x;
+    wn_q16_t yield_gap[2];    /* rule 1 one tick ahead: foot_x - pep_x last heard from the
+                               * caudal [0] and the contralateral [1] sender, m */
+    uint8_t yield_seen[2];    /* 1 = that gap is from the last tick, in stance */
 } wn_coordination_t;
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg);
@@ -38,8 +41,10 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
                           const wn_neighbour_table_t *nb, wn_q16_t v);
 
 /* 1 when a sender with priority over this leg (caudal over rostral, left over right) is
- * about to start its return stroke: in stance and within one tick of stance travel (v dt)
- * of the PEP it broadcast. 0 when r1_yield is off or the sender's rule 1 weight is 0. */
-int wn_coordination_yield(const wn_config_t *cfg, const wn_neighbour_table_t *nb, wn_q16_t v);
+ * about to start its return stroke: in stance, and the gap between its foot and the PEP it
+ * broadcast closes within one tick (at its last tick's rate, at least v dt). 0 when r1_yield
+ * is off or the sender's rule 1 weight is 0. Call it every tick: it follows the gaps. */
+int wn_coordination_yield(wn_coordination_t *c, const wn_config_t *cfg,
+                          const wn_neighbour_table_t *nb, wn_q16_t v);
 
 #endif

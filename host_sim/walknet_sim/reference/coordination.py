@@ -108,15 +108,6 @@ def _entry(nb, i):
     return nb[i]["state"]
 
 
-def sender_lifts_now(cfg, v, s):
-    """Rule 1 one tick ahead: the sender, in stance, is within one tick of stance travel
-    (v dt) of the PEP it broadcast, so it starts its return stroke in this tick."""
-    if s is None or _get(s, "swing") or not _get(s, "ground_contact"):
-        return False
-    travel = v * cfg["movement"]["control_period_ms"] / 1000.0
-    return _get(s, "foot_x") - travel <= _get(s, "pep_x")
-
-
 class Coordination:
     """Receiver-side state of the coordination mechanisms of one leg."""
 
@@ -127,6 +118,7 @@ class Coordination:
         self.shift = [0.0, 0.0, 0.0, 0.0]
         self.pep_x = cfg["movement"]["pep_x"]
         self.aep_x = cfg["movement"]["aep_x"]
+        self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
 
     def step(self, nb, v):
         """nb: list of 6 entries (dict with 'valid' and 'state') indexed by leg."""
@@ -163,14 +155,26 @@ class Coordination:
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
         return self.pep_x, self.aep_x
 
+    def _lifts_now(self, k, s, v, w):
+        """The sender, in stance, closes the gap between its foot and the PEP it broadcast
+        within one tick: at the rate it closed in the last tick, at least v dt. k: its slot
+        in the gap memory; w: the weight of the rule 1 anticipated (0: off)."""
+        if s is None or _get(s, "swing") or not _get(s, "ground_contact"):
+            self.yield_gap[k] = None
+            return False
+        gap = _get(s, "foot_x") - _get(s, "pep_x")
+        closing = v * self.cfg["movement"]["control_period_ms"] / 1000.0
+        if self.yield_gap[k] is not None:
+            closing = max(closing, self.yield_gap[k] - gap)
+        self.yield_gap[k] = gap
+        return w != 0.0 and gap <= closing
+
     def yield_(self, nb, v):
         """wn_coordination_yield(): a sender with priority over this leg (its caudal leg; for
-        a right leg also the left one) is about to lift; False when r1_yield is off."""
-        cfg = self.cfg
-        c = cfg["coordination"]
-        leg = cfg["leg"]
-        if not c["r1_yield"]:
-            return False
-        if c["r1_ipsi"] != 0.0 and sender_lifts_now(cfg, v, _entry(nb, caudal(leg))):
-            return True
-        return c["r1_contra"] != 0.0 and leg >= 3 and sender_lifts_now(cfg, v, _entry(nb, contralateral(leg)))
+        a right leg also the left one) is about to lift; False when r1_yield is off. Called
+        every tick (it follows the senders' gaps)."""
+        c = self.cfg["coordination"]
+        leg = self.cfg["leg"]
+        cau = self._lifts_now(0, _entry(nb, caudal(leg)), v, c["r1_ipsi"])
+        con = self._lifts_now(1, _entry(nb, contralateral(leg)) if leg >= 3 else None, v, c["r1_contra"])
+        return bool(c["r1_yield"]) and (cau or con)
