@@ -120,20 +120,18 @@ static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *
 }
 
 /* Will the sender start its return stroke in this tick? (see the header comment); k is its
- * slot in the receiver's gap memory. Off (0) when w, the weight of the rule 1 it anticipates,
- * is 0; the memory follows the sender every tick all the same. */
-static int sender_lifts_now(wn_coordination_t *c, int k, const wn_config_t *cfg,
-                            const wn_leg_state_t *s, wn_q16_t v, wn_q16_t w)
+ * slot in the receiver's gap memory, travel one tick of stance travel (m). Off (0) when w, the
+ * weight of the rule 1 it anticipates, is 0; the memory follows the sender all the same. */
+static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s,
+                            wn_q16_t travel, wn_q16_t w)
 {
-    wn_q16_t gap, closing;
+    wn_q16_t gap, closing = travel;
     int seen = c->yield_seen[k];
     if (s == 0 || !sender_in_stance(s)) {
         c->yield_seen[k] = 0;
         return 0;
     }
     gap = wn_sub(s->foot_x, s->pep_x);
-    /* v (m/s) times one tick (ms): |v| <= 2^15 m/s, dt <= 100 ms, so no overflow */
-    closing = (wn_q16_t)(((int64_t)v * cfg->movement.control_period_ms) / 1000);
     if (seen) {
         closing = wn_max(closing, wn_sub(c->yield_gap[k], gap));
     }
@@ -147,11 +145,14 @@ int wn_coordination_yield(wn_coordination_t *c, const wn_config_t *cfg,
 {
     const wn_coordination_params_t *p = &cfg->coordination;
     const wn_leg_id_t leg = cfg->leg;
+    /* v dt in 32 bits (a 64-bit divide is a library call of about 100 instructions on the
+     * M3): v clipped to [0, 100 m/s] and dt <= 100 ms keep v dt below 2^30 */
+    const wn_q16_t travel =
+        (wn_max(wn_min(v, WN_Q16_INT(100)), 0) * (int32_t)cfg->movement.control_period_ms) / 1000;
     /* both senders every tick, so that each one's gap memory stays current */
-    const int cau = sender_lifts_now(c, 0, cfg, entry(nb, wn_leg_caudal(leg)), v, p->r1_ipsi);
-    const int con = sender_lifts_now(c, 1, cfg,
-                                     leg >= WN_LEG_R1 ? entry(nb, wn_leg_contralateral(leg)) : 0,
-                                     v, p->r1_contra);
+    const int cau = sender_lifts_now(c, 0, entry(nb, wn_leg_caudal(leg)), travel, p->r1_ipsi);
+    const int con = sender_lifts_now(c, 1, leg >= WN_LEG_R1 ? entry(nb, wn_leg_contralateral(leg)) : 0,
+                                     travel, p->r1_contra);
     return p->r1_yield && (cau || con);
 }
 

@@ -163,7 +163,7 @@ class Coordination:
             self.yield_gap[k] = None
             return False
         gap = _get(s, "foot_x") - _get(s, "pep_x")
-        closing = v * self.cfg["movement"]["control_period_ms"] / 1000.0
+        closing = min(max(v, 0.0), 100.0) * self.cfg["movement"]["control_period_ms"] / 1000.0  # v dt, v clipped
         if self.yield_gap[k] is not None:
             closing = max(closing, self.yield_gap[k] - gap)
         self.yield_gap[k] = gap
