@@ -131,39 +131,6 @@ static int yield_boundary(const wn_config_t *cfg, const wn_neighbour_table_t *nb
     return 0;
 }
 
-static void test_yield_against_float_model(void **state)
-{
-    int r;
-    (void)state;
-    for (r = 0; r < CV_NRECV; r++) {
-        const wn_leg_id_t leg = (wn_leg_id_t)CV_RECV[r];
-        wn_config_t cfg;
-        wn_coordination_t co;
-        int k, waits = 0, boundary = 0;
-        wn_config_default(&cfg, leg);
-        wn_coordination_init(&co, &cfg);
-        for (k = 0; k < CV_TICKS; k++) {
-            const cv_row_t *row = &CV_ROWS[r][k];
-            wn_neighbour_table_t nb;
-            int y;
-            load_table(&nb, row);
-            y = wn_coordination_yield(&co, &cfg, &nb, row->v);
-            waits += y;
-            if (y != row->yield) {
-                assert_true(yield_boundary(&cfg, &nb, row->v));
-                boundary++;
-            }
-        }
-        printf("rule 1 one tick ahead, %s: %d ticks of waiting, %d at a 1-LSB boundary\n",
-               wn_leg_name(leg), waits, boundary);
-        if (leg == WN_LEG_L3) {
-            assert_int_equal(waits, 0);
-        } else {
-            assert_true(waits >= 10);
-        }
-    }
-}
-
 static void test_against_float_model(void **state)
 {
     int r;
@@ -172,7 +139,7 @@ static void test_against_float_model(void **state)
         const wn_leg_id_t leg = (wn_leg_id_t)CV_RECV[r];
         wn_config_t cfg;
         wn_coordination_t co;
-        int k, i, nonzero[4] = {0, 0, 0, 0};
+        int k, i, nonzero[4] = {0, 0, 0, 0}, waits = 0, boundary = 0;
         int32_t max_shift[4] = {0, 0, 0, 0}, max_pep = 0, max_aep = 0;
         wn_config_default(&cfg, leg);
         wn_coordination_init(&co, &cfg);
@@ -187,6 +154,13 @@ static void test_against_float_model(void **state)
             }
             max_pep = track(max_pep, co.pep_x, row->pep_x);
             max_aep = track(max_aep, co.aep_x, row->aep_x);
+            /* rule 1 one tick ahead: the float model's answer but at a 1-LSB boundary */
+            i = wn_coordination_yield(&co, &cfg, &nb, row->v);
+            waits += i;
+            if (i != row->yield) {
+                assert_true(yield_boundary(&cfg, &nb, row->v));
+                boundary++;
+            }
         }
         printf("coordination %s vs float (%d ticks): max |d shift1..4| %d %d %d %d LSB, "
                "max |dPEP| %d LSB, max |dAEP| %d LSB; ticks with shift1..4 != 0: %d %d %d %d\n",
@@ -198,6 +172,13 @@ static void test_against_float_model(void **state)
         assert_true(max_shift[3] <= BOUND_LSB);
         assert_true(max_pep <= bound_rule2_lsb(&cfg));
         assert_true(max_aep <= BOUND_LSB);
+        printf("rule 1 one tick ahead, %s: %d ticks of waiting, %d at a 1-LSB boundary\n",
+               wn_leg_name(leg), waits, boundary);
+        if (leg == WN_LEG_L3) {
+            assert_int_equal(waits, 0); /* no caudal neighbour, and left before right */
+        } else {
+            assert_true(waits >= 10);
+        }
 
         /* the sequence exercises what this receiver has neighbours for */
         assert_true(nonzero[1] >= MIN_TICKS);
@@ -233,7 +214,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
-        cmocka_unit_test(test_yield_against_float_model),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
