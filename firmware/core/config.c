@@ -199,7 +199,8 @@ const char *wn_config_check(const wn_config_t *cfg)
                                c->bp_tau_low_ms, c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,
                                c->r3_ipsi_log_v, c->r3_contra, c->r3_contra_start,
                                c->r3_contra_v, c->r3_contra_min, c->r4_gain, c->r4_v, c->r4_max, c->v_ref,
-                               c->pep_min_x, c->min_step, c->r3_width, c->v_min_log};
+                               c->pep_min_x, c->min_step, c->r3_width, c->v_min_log,
+                               (int32_t)c->r1_yield};
     static const wn_range_t coord_r[] = {
         {"coordination.r1_ipsi", -WN_Q16_INT(1), 0},         /* rule 1 inhibits: PEP back */
         {"coordination.r1_rostral", -WN_Q16_INT(1), 0},
@@ -223,13 +224,10 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"coordination.min_step", WN_Q16_MILLI(1), WN_Q16_INT(1)},
         {"coordination.r3_width", WN_Q16_MILLI(1), WN_Q16_INT(1)},
         {"coordination.v_min_log", WN_Q16_MILLI(1), WN_Q16_INT(10)},
+        {"coordination.r1_yield", 0, 1},                      /* a flag, not Q16 */
     };
     const int32_t top_v[] = {(int32_t)cfg->state_net, (int32_t)cfg->mmc_iterations,
                              cfg->mmc_tol, (int32_t)cfg->stale_after_ms};
-    const int32_t flag_v[] = {(int32_t)c->r1_yield};
-    static const wn_range_t flag_r[] = {
-        {"coordination.r1_yield", 0, 1},
-    };
     const wn_range_t top_r[] = {
         {"state_net", (int32_t)WN_STATE_NET_EXCITATORY, (int32_t)WN_STATE_NET_MIXED},
         {"mmc_iterations", 1, 64},
@@ -240,9 +238,6 @@ const char *wn_config_check(const wn_config_t *cfg)
     bad = check_ranges(move_v, move_r, sizeof move_r / sizeof move_r[0]);
     if (bad == NULL) {
         bad = check_ranges(coord_v, coord_r, sizeof coord_r / sizeof coord_r[0]);
-    }
-    if (bad == NULL) {
-        bad = check_ranges(flag_v, flag_r, sizeof flag_r / sizeof flag_r[0]);
     }
     if (bad == NULL) {
         bad = check_ranges(top_v, top_r, sizeof top_r / sizeof top_r[0]);

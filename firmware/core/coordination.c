@@ -24,8 +24,8 @@
  * Rule 1 one tick ahead (r1_yield, an addition): a leg sees its neighbours' states of the
  * last tick, so two legs that reach their PEPs in the same tick would both lift before
  * either could inhibit the other (and stay in phase: the lockstep simulator aligns every
- * tick exactly). wn_coordination_yield() tells the agent that a sender whose rule 1
- * inhibits this leg is about to lift: in stance, the gap between its foot and the PEP it
+ * tick exactly). Each step sets sender_lifting when a sender whose rule 1 inhibits this
+ * leg is about to lift: in stance, the gap between its foot and the PEP it
  * broadcast (foot_x - pep_x, m) closes within one tick, at the rate it closed in the last
  * tick (the foot moves back and the PEP of a leg whose partner moves through its stance
  * moves forward) but at least one tick of stance travel (v dt). The priority goes one way
@@ -140,20 +140,20 @@ static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s
     return w != 0 && gap <= closing;
 }
 
-int wn_coordination_yield(wn_coordination_t *c, const wn_config_t *cfg,
-                          const wn_neighbour_table_t *nb, wn_q16_t v)
+/* Rule 1 one tick ahead from the caudal sender and, for a right leg, the contralateral one
+ * (their entries, 0 if none): is one of them about to lift? */
+static int sender_lifting(wn_coordination_t *c, const wn_config_t *cfg,
+                          const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t v)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
-    const wn_leg_id_t leg = cfg->leg;
     /* v dt in 32 bits (a 64-bit divide is a library call of about 100 instructions on the
      * M3): v clipped to [0, 100 m/s] and dt <= 100 ms keep v dt below 2^30 */
     const wn_q16_t travel =
         (wn_max(wn_min(v, WN_Q16_INT(100)), 0) * (int32_t)cfg->movement.control_period_ms) / 1000;
     /* both senders every tick, so that each one's gap memory stays current */
-    const int cau = sender_lifts_now(c, 0, entry(nb, wn_leg_caudal(leg)), travel, p->r1_ipsi);
-    const int con = sender_lifts_now(c, 1, leg >= WN_LEG_R1 ? entry(nb, wn_leg_contralateral(leg)) : 0,
-                                     travel, p->r1_contra);
-    return p->r1_yield && (cau || con);
+    const int from_cau = sender_lifts_now(c, 0, cau, travel, p->r1_ipsi);
+    const int from_con = sender_lifts_now(c, 1, cfg->leg >= WN_LEG_R1 ? con : 0, travel, p->r1_contra);
+    return p->r1_yield && (from_cau || from_con);
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
@@ -168,6 +168,7 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
         c->yield_gap[i] = 0;
         c->yield_seen[i] = 0;
     }
+    c->sender_lifting = 0;
     c->pep_x = cfg->movement.pep_x;
     c->aep_x = cfg->movement.aep_x;
 }
@@ -207,6 +208,7 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     for (i = 0; i < 4; i++) {
         c->shift[i] = s[i];
     }
+    c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, v);
     /* The paper clips influence 4 in the positive range only; its negative range is bounded
      * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
      * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */

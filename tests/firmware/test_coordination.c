@@ -134,6 +134,13 @@ static void test_rule1_neighbours_only(void **state)
     }
 }
 
+/* One tick of the receiver: is a sender with priority about to lift (sender_lifting)? */
+static int lifting_after(rx_t *r, const wn_neighbour_table_t *nb, wn_q16_t v)
+{
+    wn_coordination_step(&r->c, &r->cfg, nb, v);
+    return r->c.sender_lifting;
+}
+
 /* Rule 1 one tick ahead, asked once of a fresh receiver (no gap heard before). */
 static int yield_once(wn_leg_id_t leg, const wn_neighbour_table_t *nb, wn_q16_t v,
                       uint8_t r1_yield, wn_q16_t r1_contra)
@@ -142,7 +149,7 @@ static int yield_once(wn_leg_id_t leg, const wn_neighbour_table_t *nb, wn_q16_t 
     rx_init(&r, leg);
     r.cfg.coordination.r1_yield = r1_yield;
     r.cfg.coordination.r1_contra = r1_contra;
-    return wn_coordination_yield(&r.c, &r.cfg, nb, v);
+    return lifting_after(&r, nb, v);
 }
 #define YIELD1(leg, nb, v) yield_once(leg, nb, v, 1, WN_Q16_MILLI(-30))
 
@@ -195,22 +202,22 @@ static void test_rule1_yield_follows_the_gap(void **state)
     neutral(&nb);
     rx_init(&r, WN_LEG_R1);
     nb.leg[WN_LEG_R2].state = s;
-    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
+    assert_int_equal(lifting_after(&r, &nb, V_MID), 0);
     s.foot_x = MM(-37);
     s.pep_x = MM(-39); /* gap 2 mm, closing 2 mm a tick: it lifts in the next */
     nb.leg[WN_LEG_R2].state = s;
-    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 1);
+    assert_int_equal(lifting_after(&r, &nb, V_MID), 1);
     /* the same gap seen first, or after a tick in which the sender was silent: v dt only */
     rx_init(&r, WN_LEG_R1);
-    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
+    assert_int_equal(lifting_after(&r, &nb, V_MID), 0);
     rx_init(&r, WN_LEG_R1);
     nb.leg[WN_LEG_R2].state = stance_at(MM(-36));
-    (void)wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID);
+    (void)lifting_after(&r, &nb, V_MID);
     nb.leg[WN_LEG_R2].valid = 0;
-    (void)wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID);
+    (void)lifting_after(&r, &nb, V_MID);
     nb.leg[WN_LEG_R2].valid = 1;
     nb.leg[WN_LEG_R2].state = s;
-    assert_int_equal(wn_coordination_yield(&r.c, &r.cfg, &nb, V_MID), 0);
+    assert_int_equal(lifting_after(&r, &nb, V_MID), 0);
 }
 
 /* Rule 2: a touchdown of L3 (GC on, foot at the AEP) moves L2's PEP forward for a

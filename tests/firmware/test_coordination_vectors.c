@@ -16,7 +16,7 @@
  * contribution and each C shift non-zero, the lower branch of the contralateral rule 3
  * and the contralateral rule 1 included), and the neighbour structure must show: no
  * rule 4 for a front leg, no rule 2 from behind for a hind leg.
- * Rule 1 one tick ahead (wn_coordination_yield, which follows the senders' gaps from tick to
+ * Rule 1 one tick ahead (sender_lifting, which follows the senders' gaps from tick to
  * tick): the same answer as the float model on every tick, except where a sender's gap to
  * its PEP lies within 1 LSB of one tick of travel v dt (truncated to an LSB in the C); the
  * front and the middle receiver wait on some ticks, the left hind leg (no caudal
@@ -155,7 +155,7 @@ static void test_against_float_model(void **state)
             max_pep = track(max_pep, co.pep_x, row->pep_x);
             max_aep = track(max_aep, co.aep_x, row->aep_x);
             /* rule 1 one tick ahead: the float model's answer but at a 1-LSB boundary */
-            i = wn_coordination_yield(&co, &cfg, &nb, row->v);
+            i = co.sender_lifting;
             waits += i;
             if (i != row->yield) {
                 assert_true(yield_boundary(&cfg, &nb, row->v));

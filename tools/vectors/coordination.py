@@ -17,7 +17,7 @@ tests/firmware/test_coordination_vectors.c replays the inputs to the C module.
 Per row the header also carries which float-model rule contributions were non-zero
 (CV_F_* flags), so the test can check that the sequence exercises every mechanism, and
 the float model's answer to "is a sender with priority about to lift?" (rule 1 one tick
-ahead, Coordination.yield_): the scripted senders broadcast the end of their stance as
+ahead, Coordination.sender_lifting): the scripted senders broadcast the end of their stance as
 their PEP, so each of their lift-offs is announced one tick ahead.
 
 usage: coordination.py OUT.h
@@ -155,7 +155,7 @@ def run(recv):
         nb = [sender(i, recv, now, v) for i in range(6)]
         co.step(nb, v)
         rows.append((v, nb, list(co.shift), co.pep_x, co.aep_x, contributions(cfg, co, nb, v),
-                     int(co.yield_(nb, v))))
+                     int(co.sender_lifting)))
     return cfg, rows
 
 

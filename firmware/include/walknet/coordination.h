@@ -12,9 +12,9 @@
  *   4 caudally directed targeting: the AEP follows the rostral leg's position (LC,
  *     linear in v), clipped in the positive range
  * PEP = default + influences 1-3, clipped; AEP = default + influence 4. Metres, Q16.
- * Rule 1 one tick ahead (an addition, r1_yield): wn_coordination_yield() says whether a
- * sender whose rule 1 inhibits this leg (its caudal leg; for a right leg also the left
- * one) starts its return stroke in this tick; the agent then waits one tick.
+ * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether a sender whose
+ * rule 1 inhibits this leg (its caudal leg; for a right leg also the left one) starts its
+ * return stroke in this tick; the agent then waits one tick.
  */
 #ifndef WALKNET_COORDINATION_H
 #define WALKNET_COORDINATION_H
@@ -33,18 +33,17 @@ typedef struct {
     wn_q16_t yield_gap[2];    /* rule 1 one tick ahead: foot_x - pep_x last heard from the
                                * caudal [0] and the contralateral [1] sender, m */
     uint8_t yield_seen[2];    /* 1 = that gap is from the last tick, in stance */
+    uint8_t sender_lifting;   /* 1 = a sender with priority over this leg (caudal over rostral,
+                               * left over right) is about to start its return stroke: in
+                               * stance, and the gap between its foot and the PEP it broadcast
+                               * closes within one tick (at its last tick's rate, at least
+                               * v dt); 0 when r1_yield is off or that rule 1 weight is 0 */
 } wn_coordination_t;
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg);
-/* One tick: update the thresholds from the neighbour table and the speed command v. */
+/* One tick: update the thresholds and sender_lifting from the neighbour table and the
+ * speed command v. */
 void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
-                          const wn_neighbour_table_t *nb, wn_q16_t v);
-
-/* 1 when a sender with priority over this leg (caudal over rostral, left over right) is
- * about to start its return stroke: in stance, and the gap between its foot and the PEP it
- * broadcast closes within one tick (at its last tick's rate, at least v dt). 0 when r1_yield
- * is off or the sender's rule 1 weight is 0. Call it every tick: it follows the gaps. */
-int wn_coordination_yield(wn_coordination_t *c, const wn_config_t *cfg,
                           const wn_neighbour_table_t *nb, wn_q16_t v);
 
 #endif

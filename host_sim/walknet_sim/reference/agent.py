@@ -135,9 +135,8 @@ class Agent:
         # after a blocked return stroke, the next starts only once the foot has moved back
         pep_reached = ((not swing) and walk and foot[0] <= pep_x and
                        (not self.after_block or foot[0] <= self.block_x - BLOCKED_BACK))
-        # rule 1 one tick ahead (asked every tick: it follows the senders' gaps): wait one
-        # tick, never two, for a sender about to lift
-        if self.coord.yield_(nb, v) and pep_reached and not self.yielded:
+        # rule 1 one tick ahead: wait one tick, never two, for a sender about to lift
+        if pep_reached and self.coord.sender_lifting and not self.yielded:
             pep_reached, self.yielded = False, True
         else:
             self.yielded = False

@@ -119,6 +119,7 @@ class Coordination:
         self.pep_x = cfg["movement"]["pep_x"]
         self.aep_x = cfg["movement"]["aep_x"]
         self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
+        self.sender_lifting = False    # rule 1 one tick ahead: see _sender_lifting()
 
     def step(self, nb, v):
         """nb: list of 6 entries (dict with 'valid' and 'state') indexed by leg."""
@@ -153,6 +154,7 @@ class Coordination:
         self.aep_x = max(m["aep_x"] + s[3], c["pep_min_x"] + c["min_step"])
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
+        self.sender_lifting = self._sender_lifting(e_cau, e_con if leg >= 3 else None, v)
         return self.pep_x, self.aep_x
 
     def _lifts_now(self, k, s, v, w):
@@ -169,12 +171,11 @@ class Coordination:
         self.yield_gap[k] = gap
         return w != 0.0 and gap <= closing
 
-    def yield_(self, nb, v):
-        """wn_coordination_yield(): a sender with priority over this leg (its caudal leg; for
-        a right leg also the left one) is about to lift; False when r1_yield is off. Called
-        every tick (it follows the senders' gaps)."""
+    def _sender_lifting(self, e_cau, e_con, v):
+        """sender_lifting of coordination.c: a sender with priority over this leg (its caudal
+        leg e_cau; for a right leg also the left one, e_con) is about to lift; False when
+        r1_yield is off. Both every tick, so that their gaps stay current."""
         c = self.cfg["coordination"]
-        leg = self.cfg["leg"]
-        cau = self._lifts_now(0, _entry(nb, caudal(leg)), v, c["r1_ipsi"])
-        con = self._lifts_now(1, _entry(nb, contralateral(leg)) if leg >= 3 else None, v, c["r1_contra"])
+        cau = self._lifts_now(0, e_cau, v, c["r1_ipsi"])
+        con = self._lifts_now(1, e_con, v, c["r1_contra"])
         return bool(c["r1_yield"]) and (cau or con)
