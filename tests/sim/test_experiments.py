@@ -12,6 +12,7 @@ from walknet_sim.sweep import Sweep, run_sweep
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools" / "experiments"))
 import ground  # noqa: E402
+import perturbation  # noqa: E402
 import starts  # noqa: E402
 
 QUIET = {"video": False}
@@ -43,6 +44,20 @@ def test_a_held_middle_leg_is_coordinated_again_within_two_steps(tmp_path):
                       "grid": {"perturbation": holds}}, tmp_path / f"v{v}")
         assert r["falls"] == 0
         assert r["max_recovery_steps"] is not None and r["max_recovery_steps"] <= 2, v
+
+
+def test_each_set_of_holds_walks_from_its_own_random_start():
+    """Experiment 3 places its holds in the free walk of every start seed of `start_seeds`:
+    the seed goes into the base scenario's start table, the other start keys stay, the base
+    itself is not changed, and no seed (None) leaves the base's own start."""
+    from walknet_sim import scenario
+
+    base = {"duration_s": 24.0, "start": {"mode": "random"}}
+    seeded = perturbation.seeded_base(base, 2)
+    assert scenario.from_dict(seeded).start == scenario.Start(mode="random", seed=2)
+    assert base == {"duration_s": 24.0, "start": {"mode": "random"}}
+    assert perturbation.seeded_base(base, None) == base
+    assert scenario.from_dict(perturbation.seeded_base({"duration_s": 24.0}, 3)).start.seed == 3
 
 
 def test_random_starts_become_regular_within_five_steps(tmp_path):

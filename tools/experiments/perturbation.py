@@ -4,7 +4,8 @@
 "When the movement of the right middle leg is interrupted briefly during the power stroke,
 the normal coordination is regained immediately at the end of the perturbation." Every leg
 is held for several durations at several points of its power stroke, at a slow and a fast
-speed; recovery_steps (recovery.py) counts the held leg's steps after the release until its
+speed, each in the free walk of several random starts (`start_seeds`); recovery_steps
+(recovery.py) counts the held leg's steps after the release until its
 contralateral phase stays within 0.1 of its steady value (the run's last third) and no
 neighbours swing together any more. Writes results.json, table.md, perturbation.png and the
 worst case's run directory (with gait.png) under worst/.
@@ -44,85 +45,109 @@ def stance_phases(run_dir: Path, leg: str, after_s: float) -> tuple[float, float
     return float(s.t[td[k[0]]]), float(s.t[lo[k[0]]])
 
 
+def seeded_base(base: dict, seed) -> dict:
+    """The base scenario with its random start drawn from `seed` (None: the base's own)."""
+    b = copy.deepcopy(base)
+    if seed is not None:
+        b["start"] = dict(b.get("start", {}), seed=seed)
+    return b
+
+
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
     path = common.sweep_path(NAME, args.quick)
     spec = common.sweep_spec(NAME, args.quick)
     base, ex = spec["base"], spec["experiment"]
+    # the same holds, placed in the free walk of each start seed: one seed's 108 holds are
+    # not enough to tell a controller from a lucky start
+    seeds = list(ex.get("start_seeds", [None]))
     from walknet_sim import scenario
     from walknet_sim.simulation import run_scenario
-
-    grid_perturbations: dict[float, list] = {}
-    placements = {}
-    for v in ex["speeds"]:
-        free_dir = args.out / f"free-{v:.2f}"
-        free = run_scenario(scenario.from_dict(dict(copy.deepcopy(base), speed_mps=v)), free_dir, pictures=False)
-        if free.get("error"):
-            raise RuntimeError(f"free walk at {v} m/s failed: {free['error']}")
-        runs = []
-        for leg, hold, frac in itertools.product(ex["legs"], ex["hold_s"], ex["stance_fraction"]):
-            td, lo = stance_phases(free_dir, leg, ex["hold_after_s"])
-            t_s = round(td + frac * (lo - td), 2)
-            placements[(v, leg, hold, frac)] = t_s
-            runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
-        grid_perturbations[v] = runs
     from walknet_sim.sweep import Sweep
 
     rows, label = [], {}
-    for v, runs in grid_perturbations.items():
-        sweep = {"base": dict(copy.deepcopy(base), speed_mps=v), "grid": {"perturbation": runs}}
+    for seed, v in itertools.product(seeds, ex["speeds"]):
+        tag = f"{v:.2f}" if seed is None else f"{v:.2f}-seed{seed}"
+        b = dict(seeded_base(base, seed), speed_mps=v)
+        free_dir = args.out / f"free-{tag}"
+        free = run_scenario(scenario.from_dict(copy.deepcopy(b)), free_dir, pictures=False)
+        if free.get("error"):
+            raise RuntimeError(f"free walk at {v} m/s (start seed {seed}) failed: {free['error']}")
+        runs, placements = [], {}
+        for leg, hold, frac in itertools.product(ex["legs"], ex["hold_s"], ex["stance_fraction"]):
+            td, lo = stance_phases(free_dir, leg, ex["hold_after_s"])
+            t_s = round(td + frac * (lo - td), 2)
+            placements[(leg, hold, t_s)] = (seed, v, leg, hold, frac, t_s)
+            runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
+        sweep = {"base": b, "grid": {"perturbation": runs}}
         for rid, settings, _ in Sweep(sweep).runs:  # which run is which, by its run_id
             p = settings["perturbation"][0]
-            label[rid] = next(k for k, t in placements.items() if k[0] == v and k[1] == p["leg"]
-                              and k[2] == p["duration_s"] and t == p["t_s"]) + (p["t_s"],)
-        rows += common.run(sweep, args.out / f"runs-{v:.2f}", args, source=f"{path.name} at {v} m/s")
-    results: dict = {"goal_steps": GOAL_STEPS, "runs": [], "by_speed": {}}
+            label[rid] = placements[(p["leg"], p["duration_s"], p["t_s"])]
+        rows += common.run(sweep, args.out / f"runs-{tag}", args, source=f"{path.name} at {v} m/s, start seed {seed}")
+    results: dict = {"goal_steps": GOAL_STEPS, "start_seeds": seeds, "runs": [], "by_speed": {}}
     for r in rows:
-        key = label[r["run_id"]]
-        results["runs"].append({"speed_mps": key[0], "leg": key[1], "hold_s": key[2], "stance_fraction": key[3],
-                                "t_s": key[4], "recovery_steps": _int(r.get("max_recovery_steps")),
+        seed, v, leg, hold, frac, t_s = label[r["run_id"]]
+        results["runs"].append({"start_seed": seed, "speed_mps": v, "leg": leg, "hold_s": hold,
+                                "stance_fraction": frac, "t_s": t_s,
+                                "recovery_steps": _int(r.get("max_recovery_steps")),
                                 "falls": r.get("falls"), "error": r.get("error"),
                                 "neighbour_overlap_s": r.get("neighbour_overlap_s")})
+
+    def within(rs):
+        return sum(1 for r in rs if r["recovery_steps"] is not None and r["recovery_steps"] <= GOAL_STEPS)
+
+    def worst_of(rs):
+        return max(rs, key=lambda r: (r["recovery_steps"] is None, r["recovery_steps"] or 0))
+
     table_rows = []
     for v in ex["speeds"]:
         rs = [r for r in results["runs"] if r["speed_mps"] == v]
         steps = [r["recovery_steps"] for r in rs]
         back = [s for s in steps if s is not None]
-        worst = max(rs, key=lambda r: (r["recovery_steps"] is None, r["recovery_steps"] or 0))
+        worst = worst_of(rs)
+        per_seed = [within([r for r in rs if r["start_seed"] == seed]) for seed in seeds]
         results["by_speed"][str(v)] = {
-            "runs": len(rs), "within_goal": sum(1 for s in back if s <= GOAL_STEPS),
+            "runs": len(rs), "within_goal": within(rs), "within_goal_per_seed": per_seed,
             "never_back": sum(1 for s in steps if s is None), "falls": sum(1 for r in rs if r["falls"]),
             "recovery_steps": common.stats(back),
             "histogram": {str(k): int(sum(1 for s in back if s == k)) for k in sorted(set(back))},
             "worst": worst}
         d = results["by_speed"][str(v)]
-        table_rows.append([f"{v:.2f}", d["runs"], f"{d['within_goal']} ({100 * d['within_goal'] / max(d['runs'], 1):.0f} %)",
+        where = "" if worst["start_seed"] is None else f" (start seed {worst['start_seed']})"
+        table_rows.append([f"{v:.2f}", d["runs"], f"{d['within_goal']} ({100 * d['within_goal'] / max(d['runs'], 1):.0f} %)"]
+                          + ([] if seeds == [None] else [" / ".join(str(n) for n in per_seed)]) + [
                            d["never_back"], d["falls"], common.fmt(d["recovery_steps"]["mean"], "{:.2f}"),
                            common.fmt(d["recovery_steps"]["max"], "{:.0f}"),
-                           f"{worst['leg']} held {worst['hold_s']} s at {worst['stance_fraction']:.1f} of stance: "
-                           f"{worst['recovery_steps']} steps"])
+                           f"{worst['leg']} held {worst['hold_s']} s at {worst['stance_fraction']:.1f} of stance"
+                           f"{where}: {worst['recovery_steps']} steps"])
     per_leg = []
     for leg in ex["legs"]:
         for v in ex["speeds"]:
-            st = [r["recovery_steps"] for r in results["runs"] if r["leg"] == leg and r["speed_mps"] == v]
-            per_leg.append([leg, f"{v:.2f}", " ".join("-" if s is None else str(s) for s in st)])
+            cells = []
+            for seed in seeds:
+                st = [r["recovery_steps"] for r in results["runs"]
+                      if r["leg"] == leg and r["speed_mps"] == v and r["start_seed"] == seed]
+                cells.append(" ".join("-" if s is None else str(s) for s in st))
+            per_leg.append([leg, f"{v:.2f}"] + cells)
     # the worst case, again with its pictures (gait.png marks the hold)
-    worst = max(results["runs"], key=lambda r: (r["recovery_steps"] is None, r["recovery_steps"] or 0))
-    data = dict(copy.deepcopy(base), speed_mps=worst["speed_mps"],
+    worst = worst_of(results["runs"])
+    data = dict(seeded_base(base, worst["start_seed"]), speed_mps=worst["speed_mps"],
                 perturbation=[{"leg": worst["leg"], "t_s": worst["t_s"], "duration_s": worst["hold_s"]}])
     run_scenario(scenario.from_dict(data), args.out / "worst", pictures=True)
     results["worst"] = worst
-    _figure(results, ex, args.out / "perturbation.png")
-    table = common.md_table(["v m/s", "holds", f"back within {GOAL_STEPS} steps", "never back", "falls",
-                             "steps mean", "max", "worst case"], table_rows)
-    table += "\nRecovery steps per leg (holds x points of the power stroke, in the order of the sweep file):\n\n"
-    table += common.md_table(["leg", "v m/s", "recovery steps"], per_leg)
+    _figure(results, ex, seeds, args.out / "perturbation.png")
+    seeds_head = [] if seeds == [None] else ["per start seed " + " / ".join(str(s) for s in seeds)]
+    table = common.md_table(["v m/s", "holds", f"back within {GOAL_STEPS} steps"] + seeds_head
+                            + ["never back", "falls", "steps mean", "max", "worst case"], table_rows)
+    table += ("\nRecovery steps per leg (holds x points of the power stroke, in the order of the sweep file"
+              + ("" if seeds == [None] else "; a column per start seed") + "):\n\n")
+    table += common.md_table(["leg", "v m/s"] + [f"seed {s}" if s is not None else "steps" for s in seeds], per_leg)
     common.write(args.out, NAME, results, table, t0)
     return 0
 
 
-def _figure(results: dict, ex: dict, path: Path) -> None:
+def _figure(results: dict, ex: dict, seeds: list, path: Path) -> None:
     plt = common.pyplot()
 
     speeds = ex["speeds"]
@@ -131,13 +156,16 @@ def _figure(results: dict, ex: dict, path: Path) -> None:
     for ax, v in zip(axes, speeds):
         rs = [r for r in results["runs"] if r["speed_mps"] == v]
         for j, hold in enumerate(ex["hold_s"]):
-            xs = [ex["legs"].index(r["leg"]) + (j - 1) * 0.22 for r in rs if r["hold_s"] == hold]
-            ys = [r["recovery_steps"] if r["recovery_steps"] is not None else 13 for r in rs if r["hold_s"] == hold]
+            sel = [r for r in rs if r["hold_s"] == hold]
+            # holds of the same leg and duration spread by point of the power stroke and seed
+            xs = [ex["legs"].index(r["leg"]) + (j - 1) * 0.22
+                  + (seeds.index(r["start_seed"]) - (len(seeds) - 1) / 2) * 0.05 for r in sel]
+            ys = [r["recovery_steps"] if r["recovery_steps"] is not None else 13 for r in sel]
             ax.scatter(xs, ys, s=22, label=f"held {hold} s", alpha=0.85)
         ax.axhline(GOAL_STEPS + 0.5, color="#c0392b", ls="--", lw=1, label=f"{GOAL_STEPS} steps")
         ax.set_xticks(range(len(ex["legs"])), ex["legs"])
         ax.set_title(f"{v:.2f} m/s")
-        ax.set_xlabel("held leg (points of its power stroke spread)")
+        ax.set_xlabel("held leg (hold durations and start seeds side by side)")
     axes[0].set_ylabel("steps until coordinated (13 = never)")
     axes[-1].legend(fontsize=8, loc="upper right")
     fig.suptitle("A leg held in its power stroke (Fig 7a): steps until its coordination is back")
