@@ -58,10 +58,10 @@ def main() -> int:
     from walknet_sim.firmware import Firmware
 
     cfg = Firmware().config("L1")["coordination"]
-    default = (cfg["r2_contra"], cfg["r3_contra"])
+    default = (cfg["r2_contra"], cfg["r3_contra"], cfg["r1_contra"])
     maps = [_map(rows, xs, ys, r1) for r1 in r1s]
     results = {"x": X, "y": Y, "maps_by": R1,
-               "default": {"r1_contra": cfg["r1_contra"], "r2_contra": default[0], "r3_contra": default[1]},
+               "default": {"r1_contra": default[2], "r2_contra": default[0], "r3_contra": default[1]},
                "speed_mps": spec["base"]["speed_mps"], "cells": [c for m in maps for c in m["cells"]]}
     _figure(xs, ys, maps, default, args.out / "param_map.png")
     text = ""
@@ -93,10 +93,11 @@ def _figure(xs, ys, maps, default, path: Path) -> None:
                     txt = f"{data[i, j]:.2f}" + ("\nfall" if m["falls"][i, j] else "")
                     ax.text(j, i, txt, ha="center", va="center", fontsize=7,
                             color="white" if (np.isnan(data[i, j]) or data[i, j] < 0.6) else "black")
-            # the defaults, as Q16 numbers (0.4 is 0.39999): the grid cell within 1e-4 of them
+            # the defaults, as Q16 numbers (0.4 is 0.39999): the grid cell within 1e-4 of them,
+            # on the map of the default r1_contra
             dj = next((j for j, x in enumerate(xs) if abs(x - default[0]) < 1e-4), None)
             di = next((i for i, y in enumerate(ys) if abs(y - default[1]) < 1e-4), None)
-            if dj is not None and di is not None and m["r1_contra"]:
+            if dj is not None and di is not None and abs(m["r1_contra"] - default[2]) < 1e-4:
                 ax.add_patch(plt.Rectangle((dj - 0.5, di - 0.5), 1, 1, fill=False, ec="red", lw=2))
             ax.set_title(f"{title}\n{_label(m['r1_contra'])}", fontsize=9)
             fig.colorbar(im, ax=ax)

@@ -32,6 +32,17 @@ def _get(s, name):
     return s[name] if isinstance(s, dict) else getattr(s, name)
 
 
+def _in_stance(s):
+    """The sender is in its power stroke with ground contact (sender_in_stance of
+    coordination.c): rules 1 and 3 and rule 1 one tick ahead read this."""
+    return not _get(s, "swing") and bool(_get(s, "ground_contact"))
+
+
+def _is_right(leg):
+    """A right leg (R1..R3): it waits for its left partner, not the other way round."""
+    return LEGS[leg].startswith("R")
+
+
 def stance_fraction(cfg, foot_x):
     """How far a sender is through its stance: 0 at the default AEP, 1 at the default PEP."""
     m = cfg["movement"]
@@ -40,7 +51,7 @@ def stance_fraction(cfg, foot_x):
 
 def rule1(cfg, w, s):
     """Rule 1: while the caudal leg has no ground contact / swings, PEP moved back."""
-    if not (_get(s, "swing") or not _get(s, "ground_contact")):
+    if _in_stance(s):
         return 0.0
     return w
 
@@ -71,7 +82,7 @@ def rule3_ipsi(cfg, v, s):
     """Rule 3 from the rostral leg: zero while it is lifted; in its power stroke a
     ramp of its stance fraction whose threshold falls logarithmically with v."""
     c = cfg["coordination"]
-    if _get(s, "swing") or not _get(s, "ground_contact"):
+    if not _in_stance(s):
         return 0.0
     vv = max(v, c["v_min_log"])
     th = c["r3_ipsi_start"] - c["r3_ipsi_log_v"] * math.log2(vv / c["v_ref"])
@@ -82,7 +93,7 @@ def rule3_contra(cfg, v, s):
     """Contralateral rule 3: the same ramp, threshold linear in v, clipped below at
     r3_contra_min (< 0: a sender early in its stance moves the PEP back)."""
     c = cfg["coordination"]
-    if c["r3_contra"] == 0.0 or _get(s, "swing") or not _get(s, "ground_contact"):
+    if c["r3_contra"] == 0.0 or not _in_stance(s):
         return 0.0
     th = c["r3_contra_start"] - c["r3_contra_v"] * v
     return _ramp(cfg, c["r3_contra"], stance_fraction(cfg, _get(s, "foot_x")), th,
@@ -94,7 +105,7 @@ def rule4(cfg, v, s):
     with a gain linear in v (LC), clipped in the positive range only."""
     c = cfg["coordination"]
     m = cfg["movement"]
-    if _get(s, "swing") or not _get(s, "ground_contact"):
+    if not _in_stance(s):
         return 0.0
     mid = 0.5 * (m["aep_x"] + m["pep_x"])
     gain = c["r4_gain"] + c["r4_v"] * v
@@ -154,14 +165,14 @@ class Coordination:
         self.aep_x = max(m["aep_x"] + s[3], c["pep_min_x"] + c["min_step"])
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
-        self.sender_lifting = self._sender_lifting(e_cau, e_con if leg >= 3 else None, v)
+        self.sender_lifting = self._sender_lifting(e_cau, e_con if _is_right(leg) else None, v)
         return self.pep_x, self.aep_x
 
     def _lifts_now(self, k, s, v, w):
         """The sender, in stance, closes the gap between its foot and the PEP it broadcast
         within one tick: at the rate it closed in the last tick, at least v dt. k: its slot
         in the gap memory; w: the weight of the rule 1 anticipated (0: off)."""
-        if s is None or _get(s, "swing") or not _get(s, "ground_contact"):
+        if s is None or not _in_stance(s):
             self.yield_gap[k] = None
             return False
         gap = _get(s, "foot_x") - _get(s, "pep_x")
