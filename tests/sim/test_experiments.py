@@ -46,6 +46,23 @@ def test_a_held_middle_leg_is_coordinated_again_within_two_steps(tmp_path):
         assert r["max_recovery_steps"] is not None and r["max_recovery_steps"] <= 2, v
 
 
+def test_the_control_finds_an_undisturbed_walk_coordinated_at_its_first_step(tmp_path):
+    """Experiment 3's control: the recovery measure at the placements of holds in a walk
+    that was not held finds every leg coordinated at once (else the table would count what
+    the walk does anyway); on a held run it gives what the run's own summary gives."""
+    from walknet_sim import scenario
+    from walknet_sim.simulation import run_scenario
+
+    base = {"duration_s": 16.0, "speed_mps": 0.22, "output": QUIET}
+    run_scenario(scenario.from_dict(dict(base)), tmp_path / "free", pictures=False)
+    placements = [(leg, t, hold) for leg in ("L1", "R2", "L3") for t in (8.0, 8.3) for hold in (0.3, 1.0)]
+    assert perturbation.control_steps(tmp_path / "free", placements) == [1] * len(placements)
+    held = [{"leg": "R2", "t_s": 8.0, "duration_s": 1.0}]
+    summary = run_scenario(scenario.from_dict(dict(base, perturbation=held)), tmp_path / "held", pictures=False)
+    (rec,) = summary["recovery"]
+    assert perturbation.control_steps(tmp_path / "held", [("R2", 8.0, 1.0)]) == [rec["recovery_steps"]]
+
+
 def test_each_set_of_holds_walks_from_its_own_random_start():
     """Experiment 3 places its holds in the free walk of every start seed of `start_seeds`:
     the seed goes into the base scenario's start table, the other start keys stay, the base

@@ -7,8 +7,10 @@ is held for several durations at several points of its power stroke, at a slow a
 speed, each in the free walk of several random starts (`start_seeds`); recovery_steps
 (recovery.py) counts the held leg's steps after the release until its
 contralateral phase stays within 0.1 of its steady value (the run's last third) and no
-neighbours swing together any more. Writes results.json, table.md, perturbation.png and the
-worst case's run directory (with gait.png) under worst/.
+neighbours swing together any more. The control: the same measure at the same placements in
+the free walk itself (no hold), which must find every leg coordinated at its first step;
+otherwise the measure would count what the walk does anyway. Writes results.json, table.md,
+perturbation.png and the worst case's run directory (with gait.png) under worst/.
 """
 from __future__ import annotations
 
@@ -45,6 +47,15 @@ def stance_phases(run_dir: Path, leg: str, after_s: float) -> tuple[float, float
     return float(s.t[td[k[0]]]), float(s.t[lo[k[0]]])
 
 
+def control_steps(run_dir: Path, placements) -> list:
+    """recovery_steps of each (leg, t_s, duration_s) in the undisturbed walk of run_dir: the
+    measure applied where a hold would be, to a walk that was not held."""
+    from walknet_sim import analysis, recovery
+
+    s = analysis.as_series(run_dir)
+    return [recovery.recovery_steps(s, leg, t_s, t_s + hold)["recovery_steps"] for leg, t_s, hold in placements]
+
+
 def seeded_base(base: dict, seed) -> dict:
     """The base scenario with its random start drawn from `seed` (None: the base's own)."""
     b = copy.deepcopy(base)
@@ -66,7 +77,7 @@ def main() -> int:
     from walknet_sim.simulation import run_scenario
     from walknet_sim.sweep import Sweep
 
-    rows, label = [], {}
+    rows, label, control = [], {}, []
     for seed, v in itertools.product(seeds, ex["speeds"]):
         tag = f"{v:.2f}" if seed is None else f"{v:.2f}-seed{seed}"
         b = dict(seeded_base(base, seed), speed_mps=v)
@@ -80,12 +91,16 @@ def main() -> int:
             t_s = round(td + frac * (lo - td), 2)
             placements[(leg, hold, t_s)] = (seed, v, leg, hold, frac, t_s)
             runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
+        steps = control_steps(free_dir, [(p[0]["leg"], p[0]["t_s"], p[0]["duration_s"]) for p in runs])
+        control += [{"start_seed": seed, "speed_mps": v, "leg": p[0]["leg"], "t_s": p[0]["t_s"],
+                     "hold_s": p[0]["duration_s"], "recovery_steps": _int(n)} for p, n in zip(runs, steps)]
         sweep = {"base": b, "grid": {"perturbation": runs}}
         for rid, settings, _ in Sweep(sweep).runs:  # which run is which, by its run_id
             p = settings["perturbation"][0]
             label[rid] = placements[(p["leg"], p["duration_s"], p["t_s"])]
         rows += common.run(sweep, args.out / f"runs-{tag}", args, source=f"{path.name} at {v} m/s, start seed {seed}")
-    results: dict = {"goal_steps": GOAL_STEPS, "start_seeds": seeds, "runs": [], "by_speed": {}}
+    results: dict = {"goal_steps": GOAL_STEPS, "start_seeds": seeds, "runs": [], "by_speed": {},
+                     "control": control}
     for r in rows:
         seed, v, leg, hold, frac, t_s = label[r["run_id"]]
         results["runs"].append({"start_seed": seed, "speed_mps": v, "leg": leg, "hold_s": hold,
@@ -107,8 +122,11 @@ def main() -> int:
         back = [s for s in steps if s is not None]
         worst = worst_of(rs)
         per_seed = [within([r for r in rs if r["start_seed"] == seed]) for seed in seeds]
+        ctl = [c for c in control if c["speed_mps"] == v]
+        ctl_first = sum(1 for c in ctl if c["recovery_steps"] == 1)
         results["by_speed"][str(v)] = {
             "runs": len(rs), "within_goal": within(rs), "within_goal_per_seed": per_seed,
+            "control_first_step": ctl_first, "control_within_goal": within(ctl),
             "never_back": sum(1 for s in steps if s is None), "falls": sum(1 for r in rs if r["falls"]),
             "recovery_steps": common.stats(back),
             "histogram": {str(k): int(sum(1 for s in back if s == k)) for k in sorted(set(back))},
@@ -120,7 +138,7 @@ def main() -> int:
                            d["never_back"], d["falls"], common.fmt(d["recovery_steps"]["mean"], "{:.2f}"),
                            common.fmt(d["recovery_steps"]["max"], "{:.0f}"),
                            f"{worst['leg']} held {worst['hold_s']} s at {worst['stance_fraction']:.1f} of stance"
-                           f"{where}: {worst['recovery_steps']} steps"])
+                           f"{where}: {worst['recovery_steps']} steps", f"{ctl_first} of {len(ctl)}"])
     per_leg = []
     for leg in ex["legs"]:
         for v in ex["speeds"]:
@@ -139,7 +157,8 @@ def main() -> int:
     _figure(results, ex, seeds, args.out / "perturbation.png")
     seeds_head = [] if seeds == [None] else ["per start seed " + " / ".join(str(s) for s in seeds)]
     table = common.md_table(["v m/s", "holds", f"back within {GOAL_STEPS} steps"] + seeds_head
-                            + ["never back", "falls", "steps mean", "max", "worst case"], table_rows)
+                            + ["never back", "falls", "steps mean", "max", "worst case",
+                               "control: not held, coordinated at the first step"], table_rows)
     table += ("\nRecovery steps per leg (holds x points of the power stroke, in the order of the sweep file"
               + ("" if seeds == [None] else "; a column per start seed") + "):\n\n")
     table += common.md_table(["leg", "v m/s"] + [f"seed {s}" if s is not None else "steps" for s in seeds], per_leg)
