@@ -31,6 +31,9 @@
  * moves forward) but at least one tick of stance travel (v dt). The priority goes one way
  * only, so that two legs never both wait: caudal before rostral (the direction of the
  * paper's rule 1), left before right.
+ * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
+ * stroke, its PEP at the most posterior position (pep_min_x, where no rule can hold it back
+ * any longer) and its foot within one tick of stance travel of it.
  * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
  */
 #include "walknet/coordination.h"
@@ -140,16 +143,28 @@ static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s
     return w != 0 && gap <= closing;
 }
 
+/* Does the neighbour s (0: none) have to start its return stroke now, whatever holds it? */
+static int must_lift(const wn_coordination_params_t *p, const wn_leg_state_t *s, wn_q16_t travel)
+{
+    return s != 0 && sender_in_stance(s) && s->pep_x <= p->pep_min_x &&
+           wn_sub(s->foot_x, s->pep_x) <= travel;
+}
+
+/* v dt, m: one tick of stance travel. In 32 bits (a 64-bit divide is a library call of about
+ * 100 instructions on the M3): v clipped to [0, 100 m/s] and dt <= 100 ms keep v dt below
+ * 2^30. */
+static wn_q16_t tick_travel(const wn_config_t *cfg, wn_q16_t v)
+{
+    return (wn_max(wn_min(v, WN_Q16_INT(100)), 0) * (int32_t)cfg->movement.control_period_ms) / 1000;
+}
+
 /* Rule 1 one tick ahead from the caudal sender and, for a right leg, the contralateral one
  * (their entries, 0 if none): is one of them about to lift? */
 static int sender_lifting(wn_coordination_t *c, const wn_config_t *cfg,
                           const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t v)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
-    /* v dt in 32 bits (a 64-bit divide is a library call of about 100 instructions on the
-     * M3): v clipped to [0, 100 m/s] and dt <= 100 ms keep v dt below 2^30 */
-    const wn_q16_t travel =
-        (wn_max(wn_min(v, WN_Q16_INT(100)), 0) * (int32_t)cfg->movement.control_period_ms) / 1000;
+    const wn_q16_t travel = tick_travel(cfg, v);
     /* both senders every tick, so that each one's gap memory stays current */
     const int from_cau = sender_lifts_now(c, 0, cau, travel, p->r1_ipsi);
     const int from_con = sender_lifts_now(c, 1, cfg->leg >= WN_LEG_R1 ? con : 0, travel, p->r1_contra);
@@ -169,6 +184,7 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
         c->yield_seen[i] = 0;
     }
     c->sender_lifting = 0;
+    c->neighbour_must_lift = 0;
     c->pep_x = cfg->movement.pep_x;
     c->aep_x = cfg->movement.aep_x;
 }
@@ -182,7 +198,7 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     const wn_leg_state_t *ros = entry(nb, wn_leg_rostral(cfg->leg));
     const wn_leg_state_t *con = entry(nb, wn_leg_contralateral(cfg->leg));
     wn_q16_t s[4] = {0, 0, 0, 0};
-    wn_q16_t bp_cau, bp_con, pep;
+    wn_q16_t bp_cau, bp_con, pep, travel;
     int i;
 
     /* The band-pass nets run every tick so that their state stays continuous; an
@@ -209,6 +225,9 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
         c->shift[i] = s[i];
     }
     c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, v);
+    travel = tick_travel(cfg, v);
+    c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
+                                       must_lift(p, con, travel));
     /* The paper clips influence 4 in the positive range only; its negative range is bounded
      * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
      * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */

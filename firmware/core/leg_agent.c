@@ -20,13 +20,21 @@
  * (ground_search below stance level, GROUND_MISSED_TOL) without finding ground ends its
  * return stroke too, so that a leg over a hole or beside an obstacle does not hang in the
  * air for ever: the power stroke then carries it back to try again from its next swing.
- * A return stroke whose foot has not left the ground after BLOCKED_SWING_MS is blocked
- * (a leg folded to its joint limit on top of an obstacle, where the body is too low; a
- * leg held by hand): it ends where it is and the leg takes up its power stroke, so that it
- * supports the body instead of hanging on in a return stroke that cannot end. That power
- * stroke starts no new return stroke before the foot has moved BLOCKED_BACK back from
- * where it gave up (even if it is behind its PEP), so that a leg that stays blocked does
- * not flap between the two states. Both are additions to the paper (docs/firmware.md).
+ * A return stroke whose foot has not left the ground is blocked (it ends where it is and
+ * the leg takes up its power stroke, so that it supports the body instead of hanging on in
+ * a return stroke that cannot end)
+ *  - after BLOCKED_SWING_MS if the foot moves (a leg folded to its joint limit on top of an
+ *    obstacle, where the body is too low, slides along it), or
+ *  - whether it moves or not, once a neighbour must lift (its PEP at pep_min_x,
+ *    coordination.c), but, like every return stroke, not before min_swing_ms.
+ * A foot that does not move at all (HELD_STILL: a leg held, Fig 7a) gives up only so: until
+ * then the held leg keeps trying, so that its return stroke goes on inhibiting its
+ * neighbours (rule 1) and it swings the moment it is let go, in its own place of the
+ * stepping pattern; a neighbour that can wait no longer then steps on a leg that supports
+ * the body.
+ * That power stroke starts no new return stroke before the foot has moved BLOCKED_BACK back
+ * from where it gave up (even if it is behind its PEP), so that a leg that stays blocked
+ * does not flap between the two states. All are additions to the paper (docs/firmware.md).
  * Rule 1 one tick ahead (coordination.c): a leg whose PEP unit would fire in the tick in
  * which a sender with priority starts its return stroke waits that one tick, and never two
  * in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
@@ -44,6 +52,17 @@
  * power stroke travel before the next try, m. */
 #define BLOCKED_SWING_MS 300u
 #define BLOCKED_BACK WN_Q16_MILLI(10)
+/* A return stroke whose foot has moved less than this (x and z) since lift-off is held, m. */
+#define HELD_STILL WN_Q16_MILLI(3)
+
+/* Blocked (see above): a return stroke with ground contact whose foot never left the ground. */
+static int return_stroke_blocked(const wn_agent_t *a, wn_ms_t now, wn_vec2_t foot)
+{
+    const wn_ms_t t = (wn_ms_t)(now - a->liftoff_ms);
+    const int moved = wn_abs(wn_sub(foot.x, a->liftoff_foot.x)) >= HELD_STILL ||
+                      wn_abs(wn_sub(foot.z, a->liftoff_foot.z)) >= HELD_STILL;
+    return (moved && t >= BLOCKED_SWING_MS) || a->coord.neighbour_must_lift;
+}
 
 void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg)
 {
@@ -67,6 +86,7 @@ static void start_from_sensors(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *s
     }
     a->touchdown_ms = now;
     a->liftoff_ms = now;
+    a->liftoff_foot = foot;
     a->left_ground = (uint8_t)rs;
     a->started = 1;
 }
@@ -108,8 +128,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
                     foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
                                                    cfg->movement.ground_search)),
                                      GROUND_MISSED_TOL);
-    blocked = swing && gc && !a->left_ground &&
-              (wn_ms_t)(now - a->liftoff_ms) >= BLOCKED_SWING_MS;
+    blocked = swing && gc && !a->left_ground && return_stroke_blocked(a, now, foot);
     aep_reached = swing &&
                   (ground_missed || blocked ||
                    (gc && a->left_ground && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
@@ -120,6 +139,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     if (transition) {
         if (swing_now) {
             a->liftoff_ms = now;
+            a->liftoff_foot = foot;
             a->left_ground = (uint8_t)!gc;
         } else {
             a->touchdown_ms = now;

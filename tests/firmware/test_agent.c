@@ -164,15 +164,14 @@ static void test_walk_off_finishes_swing_then_stands(void **state)
 }
 
 /* A leg held on the ground as it starts its return stroke (its servos do not follow:
- * Fig 7a's interrupted leg) does not take the contact it never lost for a touchdown; after
- * BLOCKED_SWING_MS (300 ms) it gives the return stroke up and stands (supporting the body
- * instead of hanging in a swing it cannot make), and it does not flap back into a return
- * stroke while it is held. Released, it walks on. */
-static void test_held_leg_gives_up_its_swing_and_stands(void **state)
+ * Fig 7a's interrupted leg) does not take the contact it never lost for a touchdown. With
+ * no neighbour that must lift it keeps trying for the whole hold (its return stroke goes on
+ * inhibiting its neighbours) and swings the moment it is let go. */
+static void test_held_leg_keeps_trying_and_swings_once_released(void **state)
 {
     leg_t l;
     wn_q16_t held[WN_JOINTS];
-    int k, touchdowns = 0, last;
+    int k, left = 0, touchdown = -1;
     wn_agent_output_t o;
     (void)state;
     leg_start(&l, WN_LEG_R2, -35, -110);
@@ -188,10 +187,61 @@ static void test_held_leg_gives_up_its_swing_and_stands(void **state)
         memcpy(l.q, held, sizeof(held));
         o = leg_tick(&l, 1, 120);
         assert_int_equal(o.own.ground_contact, 1);
-        assert_int_equal(o.own.swing, k < 30 ? 1 : 0); /* 300 ms of trying, then it stands */
+        assert_int_equal(o.own.swing, 1); /* still trying, longer than BLOCKED_SWING_MS */
     }
+    for (k = 0; k < 100 && touchdown < 0; k++) { /* released */
+        o = leg_tick(&l, 1, 120);
+        left |= !o.own.ground_contact;
+        if (!o.own.swing) {
+            touchdown = k;
+        }
+    }
+    assert_true(left);                     /* it lifted at once ... */
+    assert_true(touchdown > 0 && touchdown < 60); /* ... and ended its swing by a touchdown */
+    assert_true(o.own.foot_x > MM(20));    /* ahead, near the AEP: a real step */
+}
+
+/* The same held leg gives its return stroke up once a neighbour must lift (its PEP at the
+ * most posterior position, its foot there: coordination.c), so that the neighbour steps on
+ * a leg that supports the body; not before min_swing_ms (100 ms) of trying, and it does not
+ * flap back into a return stroke while it is held. Released, it walks on. */
+static void test_held_leg_gives_way_to_a_neighbour_that_must_lift(void **state)
+{
+    leg_t l;
+    wn_neighbour_table_t nb;
+    wn_q16_t held[WN_JOINTS];
+    int k, touchdowns = 0, last, gave_up = -1;
+    wn_agent_output_t o;
+    (void)state;
+    leg_start(&l, WN_LEG_R2, -35, -110);
+    for (k = 0; k < 200; k++) {
+        memcpy(held, l.q, sizeof(held));
+        o = leg_tick(&l, 1, 120);
+        if (o.own.swing) {
+            break;
+        }
+    }
+    assert_int_equal(o.own.swing, 1);
+    memset(&nb, 0, sizeof(nb)); /* L2 in stance at its most posterior PEP, about to lift */
+    nb.leg[WN_LEG_L2].valid = 1;
+    nb.leg[WN_LEG_L2].state.ground_contact = 1;
+    nb.leg[WN_LEG_L2].state.pep_x = l.a.cfg.coordination.pep_min_x;
+    nb.leg[WN_LEG_L2].state.foot_x = l.a.cfg.coordination.pep_min_x;
+    nb.leg[WN_LEG_L2].state.foot_z = MM(-110);
+    for (k = 1; k <= 80; k++) { /* 0.8 s held */
+        memcpy(l.q, held, sizeof(held));
+        o = leg_tick_nb(&l, 1, 120, &nb);
+        assert_int_equal(o.own.ground_contact, 1);
+        if (!o.own.swing && gave_up < 0) {
+            gave_up = k;
+        }
+        if (gave_up > 0) {
+            assert_int_equal(o.own.swing, 0); /* it stands while held */
+        }
+    }
+    assert_int_equal(gave_up, l.a.cfg.movement.min_swing_ms / l.a.cfg.movement.control_period_ms);
     last = 0;
-    for (k = 0; k < 200; k++) { /* released */
+    for (k = 0; k < 200; k++) { /* released, alone again */
         o = leg_tick(&l, 1, 120);
         touchdowns += last && !o.own.swing;
         last = o.own.swing;
@@ -465,7 +515,8 @@ int main(void)
         cmocka_unit_test(test_oscillates_between_aep_and_pep),
         cmocka_unit_test(test_starts_from_sensors),
         cmocka_unit_test(test_walk_off_finishes_swing_then_stands),
-        cmocka_unit_test(test_held_leg_gives_up_its_swing_and_stands),
+        cmocka_unit_test(test_held_leg_keeps_trying_and_swings_once_released),
+        cmocka_unit_test(test_held_leg_gives_way_to_a_neighbour_that_must_lift),
         cmocka_unit_test(test_blocked_sliding_return_stroke_ends),
         cmocka_unit_test(test_rule1_one_tick_ahead_parts_a_tie),
         cmocka_unit_test(test_yield_waits_one_tick_only),

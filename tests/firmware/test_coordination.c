@@ -460,6 +460,47 @@ static void test_clipping(void **state)
     assert_int_equal(a.c.pep_x, a.c.aep_x - a.cfg.coordination.min_step);
 }
 
+/* neighbour_must_lift: a neighbour (caudal, rostral or contralateral) in stance whose PEP is
+ * at pep_min_x and whose foot is within one tick of stance travel (v dt) of it; not one
+ * whose PEP is above the limit, whose foot is further ahead, that swings, or that is no
+ * neighbour. */
+static void test_neighbour_must_lift(void **state)
+{
+    static const wn_leg_id_t neighbours[] = {WN_LEG_R1, WN_LEG_R3, WN_LEG_L2};
+    const wn_q16_t travel = V_MID * 10 / 1000; /* v dt at 10 ms */
+    wn_neighbour_table_t nb;
+    rx_t a;
+    wn_q16_t lim;
+    int i;
+    (void)state;
+    rx_init(&a, WN_LEG_R2);
+    lim = a.cfg.coordination.pep_min_x;
+    for (i = 0; i < 3; i++) {
+        neutral(&nb);
+        nb.leg[neighbours[i]].state.pep_x = lim;
+        nb.leg[neighbours[i]].state.foot_x = lim + travel;
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.neighbour_must_lift, 1);
+        nb.leg[neighbours[i]].state.foot_x = lim + travel + MM(1);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.neighbour_must_lift, 0);
+        nb.leg[neighbours[i]].state.foot_x = lim;
+        nb.leg[neighbours[i]].state.pep_x = lim + MM(1);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.neighbour_must_lift, 0);
+        nb.leg[neighbours[i]].state = swinging();
+        nb.leg[neighbours[i]].state.pep_x = lim;
+        nb.leg[neighbours[i]].state.foot_x = lim;
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.neighbour_must_lift, 0);
+    }
+    neutral(&nb); /* L1 and L3 are no neighbours of R2 */
+    nb.leg[WN_LEG_L1].state.pep_x = nb.leg[WN_LEG_L3].state.pep_x = lim;
+    nb.leg[WN_LEG_L1].state.foot_x = nb.leg[WN_LEG_L3].state.foot_x = lim;
+    wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_int_equal(a.c.neighbour_must_lift, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -475,6 +516,7 @@ int main(void)
         cmocka_unit_test(test_rule4_targeting),
         cmocka_unit_test(test_invalid_no_effect),
         cmocka_unit_test(test_clipping),
+        cmocka_unit_test(test_neighbour_must_lift),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

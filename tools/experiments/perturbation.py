@@ -186,7 +186,7 @@ def _figure(results: dict, ex: dict, seeds: list, path: Path) -> None:
         ax.set_title(f"{v:.2f} m/s")
         ax.set_xlabel("held leg (hold durations and start seeds side by side)")
     axes[0].set_ylabel("steps until coordinated (13 = never)")
-    axes[-1].legend(fontsize=8, loc="upper right")
+    axes[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: no point hidden
     fig.suptitle("A leg held in its power stroke (Fig 7a): steps until its coordination is back")
     common.save_figure(fig, path)
 

@@ -30,6 +30,7 @@ typedef struct {
     wn_ms_t touchdown_ms;        /* time of the last start of stance */
     uint32_t steps;              /* completed return strokes */
     wn_ms_t liftoff_ms;          /* time of the last start of the return stroke */
+    wn_vec2_t liftoff_foot;      /* measured foot there, m: a held leg's foot stays there */
     uint8_t left_ground;         /* the foot has been off the ground in this return stroke */
     uint8_t after_block;         /* this power stroke began by giving up a blocked return stroke */
     wn_q16_t block_x;            /* foot x where it was given up, m */

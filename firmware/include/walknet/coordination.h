@@ -38,6 +38,8 @@ typedef struct {
                                * stance, and the gap between its foot and the PEP it broadcast
                                * closes within one tick (at its last tick's rate, at least
                                * v dt); 0 when r1_yield is off or that rule 1 weight is 0 */
+    uint8_t neighbour_must_lift; /* 1 = a neighbour in stance has its PEP at pep_min_x and its
+                                  * foot within v dt of it: it lifts now, whatever holds it */
 } wn_coordination_t;
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg);

@@ -18,6 +18,7 @@ MS_SINCE_TOUCHDOWN_MAX = 0xFFFF
 GROUND_MISSED_TOL = 0.003  # m, GROUND_MISSED_TOL of leg_agent.c
 BLOCKED_SWING_MS = 300     # ms, BLOCKED_SWING_MS of leg_agent.c (a blocked return stroke)
 BLOCKED_BACK = 0.010       # m, BLOCKED_BACK of leg_agent.c
+HELD_STILL = 0.003         # m, HELD_STILL of leg_agent.c (a held foot moves less)
 
 # Which state net: wn_state_net_kind_t order.
 _KIND = {0: "excitatory", 1: "inhibitory", 2: "mixed"}
@@ -103,11 +104,19 @@ class Agent:
         self.ground_contact = 0
         self.touchdown_ms = 0
         self.liftoff_ms = 0
+        self.liftoff_foot = (0.0, 0.0)
         self.left_ground = 0
         self.after_block = False
         self.block_x = 0.0
         self.yielded = False
         self.steps = 0
+
+    def _blocked(self, now, foot):
+        """return_stroke_blocked of leg_agent.c, for a return stroke still on the ground."""
+        t = now - self.liftoff_ms
+        moved = (abs(foot[0] - self.liftoff_foot[0]) >= HELD_STILL or
+                 abs(foot[1] - self.liftoff_foot[1]) >= HELD_STILL)
+        return (moved and t >= BLOCKED_SWING_MS) or self.coord.neighbour_must_lift
 
     def step(self, now, joint_angle, ground_contact, walk, speed, nb):
         """nb: 6 entries {'valid': 0/1, 'state': dict}. Returns a dict like wn_agent_output_t."""
@@ -124,6 +133,7 @@ class Agent:
             self.mmc = _kin.Mmc(g, joint_angle)
             self.touchdown_ms = now
             self.liftoff_ms = now
+            self.liftoff_foot = foot
             self.left_ground = 1 if rs else 0
         self.foot = foot
         self.ground_contact = gc
@@ -143,8 +153,9 @@ class Agent:
         # a foot lowered to the end of its search without ground ends the return stroke
         ground_missed = (self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
-        # a return stroke whose foot never left the ground ends after BLOCKED_SWING_MS
-        blocked = swing and gc and not self.left_ground and now - self.liftoff_ms >= BLOCKED_SWING_MS
+        # a return stroke whose foot never left the ground ends after BLOCKED_SWING_MS if the
+        # foot moves, and once a neighbour must lift whether it moves or not (min_swing_ms below)
+        blocked = swing and gc and not self.left_ground and self._blocked(now, foot)
         aep_reached = (swing and (ground_missed or blocked or
                                   (gc and self.left_ground and (self.move.lowering or foot[0] >= aep_x)))
                        and now - self.liftoff_ms >= p["min_swing_ms"])
@@ -154,6 +165,7 @@ class Agent:
         if transition:
             if swing_now:
                 self.liftoff_ms = now
+                self.liftoff_foot = foot
                 self.left_ground = 0 if gc else 1
             else:
                 self.touchdown_ms = now

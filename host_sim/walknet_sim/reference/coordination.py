@@ -131,6 +131,7 @@ class Coordination:
         self.aep_x = cfg["movement"]["aep_x"]
         self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
         self.sender_lifting = False    # rule 1 one tick ahead: see _sender_lifting()
+        self.neighbour_must_lift = False  # a neighbour lifts now, whatever holds it: _must_lift()
 
     def step(self, nb, v):
         """nb: list of 6 entries (dict with 'valid' and 'state') indexed by leg."""
@@ -166,7 +167,18 @@ class Coordination:
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
         self.sender_lifting = self._sender_lifting(e_cau, e_con if _is_right(leg) else None, v)
+        self.neighbour_must_lift = any(self._must_lift(e, v) for e in (e_cau, e_ros, e_con))
         return self.pep_x, self.aep_x
+
+    def _travel(self, v):
+        """v dt, m (v clipped to [0, 100 m/s], as coordination.c does)."""
+        return min(max(v, 0.0), 100.0) * self.cfg["movement"]["control_period_ms"] / 1000.0
+
+    def _must_lift(self, s, v):
+        """must_lift of coordination.c: the neighbour s, in stance, has its PEP at the most
+        posterior position (pep_min_x) and its foot within one tick of travel of it."""
+        return (s is not None and _in_stance(s) and _get(s, "pep_x") <= self.cfg["coordination"]["pep_min_x"]
+                and _get(s, "foot_x") - _get(s, "pep_x") <= self._travel(v))
 
     def _lifts_now(self, k, s, v, w):
         """The sender, in stance, closes the gap between its foot and the PEP it broadcast
@@ -176,7 +188,7 @@ class Coordination:
             self.yield_gap[k] = None
             return False
         gap = _get(s, "foot_x") - _get(s, "pep_x")
-        closing = min(max(v, 0.0), 100.0) * self.cfg["movement"]["control_period_ms"] / 1000.0  # v dt, v clipped
+        closing = self._travel(v)
         if self.yield_gap[k] is not None:
             closing = max(closing, self.yield_gap[k] - gap)
         self.yield_gap[k] = gap
