@@ -46,6 +46,33 @@ def test_a_held_middle_leg_is_coordinated_again_within_two_steps(tmp_path):
         assert r["max_recovery_steps"] is not None and r["max_recovery_steps"] <= 2, v
 
 
+def test_a_leg_held_as_its_return_stroke_falls_due_swings_first_when_let_go(tmp_path):
+    """R3 held 0.6 s late in its power stroke (at 0.8 of it) at 0.06 m/s from start seed 4, a
+    hold of experiment 3: its return stroke falls due during the hold. It keeps trying, holds
+    R2 back (rule 1) and swings when it is let go, before R2, coordinated at its first step.
+    When a held leg gave its return stroke up after 300 ms, R2 went first and R3 took 3."""
+    import numpy as np
+    from walknet_sim import analysis, scenario
+    from walknet_sim.recorder import LEGS
+    from walknet_sim.simulation import run_scenario
+
+    hold = {"leg": "R3", "t_s": 9.53, "duration_s": 0.6}
+    data = {"duration_s": 24.0, "speed_mps": 0.06, "output": QUIET, "start": {"mode": "random", "seed": 4},
+            "perturbation": [hold]}
+    summary = run_scenario(scenario.from_dict(data), tmp_path, pictures=False)
+    assert summary["falls"] == 0
+    assert summary["recovery"][0]["recovery_steps"] == 1
+    s = analysis.as_series(tmp_path)
+    release = hold["t_s"] + hold["duration_s"]
+    r3 = analysis.leg_events(s.swing[LEGS.index("R3")])
+    r2 = analysis.leg_events(s.swing[LEGS.index("R2")])
+    r3_down = s.t[r3.td][s.t[r3.td] >= release][0]     # the held leg's swing ends after the release
+    assert r3_down - release < 0.5                     # one swing from where it was held
+    r2_up = s.t[r2.lo][s.t[r2.lo] >= hold["t_s"]][0]   # R2 waits for it
+    assert r2_up >= r3_down, (r2_up, r3_down)
+    assert np.sum((s.t[r2.lo] > hold["t_s"]) & (s.t[r2.lo] < r3_down)) == 0
+
+
 def test_the_control_finds_an_undisturbed_walk_coordinated_at_its_first_step(tmp_path):
     """Experiment 3's control: the recovery measure at the placements of holds in a walk
     that was not held finds every leg coordinated at once (else the table would count what
