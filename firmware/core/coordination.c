@@ -159,12 +159,11 @@ static wn_q16_t tick_travel(const wn_config_t *cfg, wn_q16_t v)
 }
 
 /* Rule 1 one tick ahead from the caudal sender and, for a right leg, the contralateral one
- * (their entries, 0 if none): is one of them about to lift? */
+ * (their entries, 0 if none): is one of them about to lift? travel: v dt (tick_travel). */
 static int sender_lifting(wn_coordination_t *c, const wn_config_t *cfg,
-                          const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t v)
+                          const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t travel)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
-    const wn_q16_t travel = tick_travel(cfg, v);
     /* both senders every tick, so that each one's gap memory stays current */
     const int from_cau = sender_lifts_now(c, 0, cau, travel, p->r1_ipsi);
     const int from_con = sender_lifts_now(c, 1, cfg->leg >= WN_LEG_R1 ? con : 0, travel, p->r1_contra);
@@ -224,8 +223,8 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     for (i = 0; i < 4; i++) {
         c->shift[i] = s[i];
     }
-    c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, v);
     travel = tick_travel(cfg, v);
+    c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, travel);
     c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
                                        must_lift(p, con, travel));
     /* The paper clips influence 4 in the positive range only; its negative range is bounded

@@ -33,26 +33,28 @@ def _int(v):
     return None if v is None else int(v)
 
 
-def stance_phases(run_dir: Path, leg: str, after_s: float) -> tuple[float, float]:
-    """(touchdown, next lift-off) of the leg's first complete power stroke after after_s."""
+def stance_phases(run, leg: str, after_s: float) -> tuple[float, float]:
+    """(touchdown, next lift-off) of the leg's first complete power stroke after after_s in a
+    run (its directory, or its GaitSeries: loading a trace costs about 0.1 s)."""
     from walknet_sim import analysis
     from walknet_sim.recorder import LEGS
 
-    s = analysis.as_series(run_dir)
+    s = analysis.as_series(run)
     ev = analysis.leg_events(s.swing[LEGS.index(leg)])
     td, lo = analysis.complete_stances(ev)
     k = np.nonzero(s.t[td] >= after_s)[0]
     if k.size == 0:
-        raise RuntimeError(f"{leg}: no power stroke after {after_s} s in {run_dir}")
+        raise RuntimeError(f"{leg}: no power stroke after {after_s} s in {run}")
     return float(s.t[td[k[0]]]), float(s.t[lo[k[0]]])
 
 
-def control_steps(run_dir: Path, placements) -> list:
-    """recovery_steps of each (leg, t_s, duration_s) in the undisturbed walk of run_dir: the
-    measure applied where a hold would be, to a walk that was not held."""
+def control_steps(run, placements) -> list:
+    """recovery_steps of each (leg, t_s, duration_s) in the undisturbed walk of a run (its
+    directory or its GaitSeries): the measure applied where a hold would be, to a walk that
+    was not held."""
     from walknet_sim import analysis, recovery
 
-    s = analysis.as_series(run_dir)
+    s = analysis.as_series(run)
     return [recovery.recovery_steps(s, leg, t_s, t_s + hold)["recovery_steps"] for leg, t_s, hold in placements]
 
 
@@ -73,7 +75,7 @@ def main() -> int:
     # the same holds, placed in the free walk of each start seed: one seed's 108 holds are
     # not enough to tell a controller from a lucky start
     seeds = list(ex.get("start_seeds", [None]))
-    from walknet_sim import scenario
+    from walknet_sim import analysis, scenario
     from walknet_sim.simulation import run_scenario
     from walknet_sim.sweep import Sweep
 
@@ -86,12 +88,14 @@ def main() -> int:
         if free.get("error"):
             raise RuntimeError(f"free walk at {v} m/s (start seed {seed}) failed: {free['error']}")
         runs, placements = [], {}
+        free_walk = analysis.as_series(free_dir)  # read once: every placement and the control use it
+        stances = {leg: stance_phases(free_walk, leg, ex["hold_after_s"]) for leg in ex["legs"]}
         for leg, hold, frac in itertools.product(ex["legs"], ex["hold_s"], ex["stance_fraction"]):
-            td, lo = stance_phases(free_dir, leg, ex["hold_after_s"])
+            td, lo = stances[leg]
             t_s = round(td + frac * (lo - td), 2)
             placements[(leg, hold, t_s)] = (seed, v, leg, hold, frac, t_s)
             runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
-        steps = control_steps(free_dir, [(p[0]["leg"], p[0]["t_s"], p[0]["duration_s"]) for p in runs])
+        steps = control_steps(free_walk, [(p[0]["leg"], p[0]["t_s"], p[0]["duration_s"]) for p in runs])
         control += [{"start_seed": seed, "speed_mps": v, "leg": p[0]["leg"], "t_s": p[0]["t_s"],
                      "hold_s": p[0]["duration_s"], "recovery_steps": _int(n)} for p, n in zip(runs, steps)]
         sweep = {"base": b, "grid": {"perturbation": runs}}
