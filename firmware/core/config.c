@@ -51,7 +51,8 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     m->pep_x = WN_Q16_MILLI(-40);
     m->aep_x = WN_Q16_MILLI(40);
     m->swing_height = WN_Q16_MILLI(40);
-    m->swing_speed = WN_Q16_MILLI(350);
+    m->swing_speed = WN_Q16_MILLI(400);
+    m->hurry_max = WN_Q16_MILLI(1500);
     m->height_gain = WN_Q16_INT(30);
     m->ground_search = WN_Q16_MILLI(20);
     m->lowpass_tau_ms = WN_Q16_INT(30);
@@ -179,7 +180,7 @@ const char *wn_config_check(const wn_config_t *cfg)
     const wn_coordination_params_t *c = &cfg->coordination;
     const char *bad;
     const int32_t move_v[] = {m->stance_height, m->pep_x, m->aep_x, m->swing_height,
-                              m->swing_speed, m->height_gain, m->ground_search,
+                              m->swing_speed, m->hurry_max, m->height_gain, m->ground_search,
                               m->lowpass_tau_ms, m->max_lead, (int32_t)m->control_period_ms,
                               (int32_t)m->min_swing_ms};
     static const wn_range_t move_r[] = {
@@ -188,6 +189,7 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"movement.aep_x", -WN_Q16_INT(1), WN_Q16_INT(1)},
         {"movement.swing_height", 0, WN_Q16_MILLI(500)},
         {"movement.swing_speed", WN_Q16_MILLI(10), WN_Q16_INT(10)},
+        {"movement.hurry_max", WN_Q16_ONE, WN_Q16_INT(4)},  /* 1 = no hurry; 4x at most */
         {"movement.height_gain", 0, WN_Q16_INT(1000)},
         {"movement.ground_search", 0, WN_Q16_MILLI(500)},
         {"movement.lowpass_tau_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},

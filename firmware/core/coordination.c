@@ -33,7 +33,9 @@
  * paper's rule 1), left before right.
  * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
  * stroke, its PEP at the most posterior position (pep_min_x, where no rule can hold it back
- * any longer) and its foot within one tick of stance travel of it.
+ * any longer) and its foot within one tick of stance travel of it. stance_left: how long,
+ * s, until the first such neighbour must lift, (foot_x - pep_x) / v, so that a return
+ * stroke can hurry to land before it (leg_movement.c, an addition).
  * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
  */
 #include "walknet/coordination.h"
@@ -150,6 +152,23 @@ static int must_lift(const wn_coordination_params_t *p, const wn_leg_state_t *s,
            wn_sub(s->foot_x, s->pep_x) <= travel;
 }
 
+/* The power stroke left to the neighbour s (0: none) if its PEP is at pep_min_x, s (Q16):
+ * (foot_x - pep_x) / v, at least 0; -1 if it is not held back so far, swings, or v is below
+ * 1 mm/s (a leg standing still has no stance to run out of). */
+static wn_q16_t stance_left(const wn_coordination_params_t *p, const wn_leg_state_t *s, wn_q16_t v)
+{
+    if (s == 0 || !sender_in_stance(s) || s->pep_x > p->pep_min_x || v < WN_Q16_MILLI(1)) {
+        return -1;
+    }
+    return wn_div(wn_max(wn_sub(s->foot_x, s->pep_x), 0), v);
+}
+
+/* The sooner of two stance_left values (-1: none). */
+static wn_q16_t sooner(wn_q16_t a, wn_q16_t b)
+{
+    return a < 0 ? b : (b < 0 ? a : wn_min(a, b));
+}
+
 /* v dt, m: one tick of stance travel. In 32 bits (a 64-bit divide is a library call of about
  * 100 instructions on the M3): v clipped to [0, 100 m/s] and dt <= 100 ms keep v dt below
  * 2^30. */
@@ -184,6 +203,7 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
     }
     c->sender_lifting = 0;
     c->neighbour_must_lift = 0;
+    c->stance_left = -1;
     c->pep_x = cfg->movement.pep_x;
     c->aep_x = cfg->movement.aep_x;
 }
@@ -227,6 +247,8 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, travel);
     c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
                                        must_lift(p, con, travel));
+    c->stance_left = sooner(sooner(stance_left(p, cau, v), stance_left(p, ros, v)),
+                            stance_left(p, con, v));
     /* The paper clips influence 4 in the positive range only; its negative range is bounded
      * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
      * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */

@@ -156,7 +156,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     reanchor = transition || (swing_now && !a->left_ground);
     target = wn_leg_movement_step(&a->move, &cfg->movement, foot, swing_now, reanchor,
                                   wn_state_net_rs(&a->net), wn_state_net_ps(&a->net), v,
-                                  a->coord.aep_x);
+                                  a->coord.aep_x, a->coord.stance_left);
     out->mmc_iterations = (uint8_t)wn_mmc_inverse(&a->mmc, &cfg->geometry, target,
                                                   cfg->mmc_iterations, cfg->mmc_tol,
                                                   a->joint_target);

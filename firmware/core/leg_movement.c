@@ -14,8 +14,17 @@
  *                  a power stroke it is not making, and once free it goes on from where it
  *                  is at v instead of snapping back by v * (time held). Walking leaves
  *                  about v * 30 ms of servo lag (7 mm at 0.25 m/s) inside the bound.
- *   Return stroke: x: target.x += swing_speed * lp(RS) * dt up to the AEP (speed
- *                     independent); never backwards.
+ *   Return stroke: x: target.x += s * lp(RS) * dt up to the AEP; never backwards.
+ *                     s = swing_speed (speed independent), except that the swing hurries
+ *                     (an addition to the paper) while a neighbour is held back as far as
+ *                     it can be (its PEP at pep_min_x: stance_left of coordination.c):
+ *                     s = (AEP - target.x) / (stance_left - HURRY_LOWER_MS), within
+ *                     [swing_speed, hurry_max * swing_speed], so that the leg lands before
+ *                     the neighbour has to lift beside it. At 0.22 m/s the room behind the
+ *                     PEP (0.02 m) is 0.09 s of stance, a third of a swing: a leg delayed by
+ *                     a disturbance passes the whole delay on to the next neighbour, and
+ *                     the one that runs out of room lifts beside a swinging one
+ *                     (experiment 3, docs/experiments.md).
  *                  z: lift towards -stance_height + swing_height; once target.x is at
  *                     or over the AEP the leg is "lowering": z goes towards
  *                     -stance_height - ground_search until ground contact, which the
@@ -23,6 +32,11 @@
  * Units: m, m/s, 1/s, ms; all Q16 except the integer dt.
  */
 #include "walknet/leg_movement.h"
+
+/* The hurry's allowance for the lowering, ms: from the AEP the foot still has to come down
+ * to the ground (about 60 ms at height_gain 30/s from swing height; the target reaches the
+ * AEP a little before the foot). 40 ms is the value measured in experiment 3. */
+#define HURRY_LOWER_MS 40
 
 void wn_leg_movement_init(wn_leg_movement_t *m, wn_vec2_t foot, int in_return_stroke)
 {
@@ -51,9 +65,26 @@ static wn_q16_t integrate_x(wn_leg_movement_t *m, wn_q16_t x, wn_q16_t vel, uint
     return wn_sat32(xq >> 16);
 }
 
+wn_q16_t wn_leg_movement_swing_speed(const wn_movement_params_t *p, wn_q16_t x, wn_q16_t aep_x,
+                                     wn_q16_t stance_left)
+{
+    const wn_q16_t fastest = wn_mul(p->swing_speed, p->hurry_max);
+    const wn_q16_t dist = wn_sub(aep_x, x);
+    wn_q16_t t;
+    if (stance_left < 0 || dist <= 0) {
+        return p->swing_speed;
+    }
+    t = wn_sub(stance_left, WN_Q16_MILLI(HURRY_LOWER_MS));
+    if (t <= 0) {
+        return fastest; /* too late to land in time: as fast as it may */
+    }
+    return wn_max(p->swing_speed, wn_min(wn_div(dist, t), fastest));
+}
+
 wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t *p,
                                wn_vec2_t foot, int return_stroke, int transition,
-                               wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x)
+                               wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x,
+                               wn_q16_t stance_left)
 {
     const uint16_t dt_ms = p->control_period_ms;
     /* dt in s: dt_ms / 1000 rounded, what wn_div(dt_ms, 1000) gives, in one 32-bit
@@ -83,7 +114,8 @@ wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t 
             m->lowering = 1;
         }
         if (t.x < aep_x) {
-            t.x = wn_min(integrate_x(m, t.x, wn_mul(p->swing_speed, lrs), dt_ms), aep_x);
+            const wn_q16_t s = wn_leg_movement_swing_speed(p, t.x, aep_x, stance_left);
+            t.x = wn_min(integrate_x(m, t.x, wn_mul(s, lrs), dt_ms), aep_x);
         }
         zref = m->lowering ? wn_neg(wn_add(p->stance_height, p->ground_search))
                            : wn_sub(p->swing_height, p->stance_height);

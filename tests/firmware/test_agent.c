@@ -394,6 +394,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.stance_height, AV_CFG_STANCE_HEIGHT);
     SAME(c.movement.swing_height, AV_CFG_SWING_HEIGHT);
     SAME(c.movement.swing_speed, AV_CFG_SWING_SPEED);
+    SAME(c.movement.hurry_max, AV_CFG_HURRY_MAX);
     SAME(c.movement.height_gain, AV_CFG_HEIGHT_GAIN);
     SAME(c.movement.ground_search, AV_CFG_GROUND_SEARCH);
     SAME(c.movement.lowpass_tau_ms, AV_CFG_LOWPASS_TAU_MS);

@@ -460,37 +460,44 @@ static void test_clipping(void **state)
     assert_int_equal(a.c.pep_x, a.c.aep_x - a.cfg.coordination.min_step);
 }
 
+/* R2's three neighbours: rostral, caudal, contralateral. */
+static const wn_leg_id_t R2_NEIGHBOURS[] = {WN_LEG_R1, WN_LEG_R3, WN_LEG_L2};
+
+/* a receiver R2 with the default config; returns its most posterior PEP, pep_min_x */
+static wn_q16_t r2_receiver(rx_t *a)
+{
+    rx_init(a, WN_LEG_R2);
+    return a->cfg.coordination.pep_min_x;
+}
+
 /* neighbour_must_lift: a neighbour (caudal, rostral or contralateral) in stance whose PEP is
  * at pep_min_x and whose foot is within one tick of stance travel (v dt) of it; not one
  * whose PEP is above the limit, whose foot is further ahead, that swings, or that is no
  * neighbour. */
 static void test_neighbour_must_lift(void **state)
 {
-    static const wn_leg_id_t neighbours[] = {WN_LEG_R1, WN_LEG_R3, WN_LEG_L2};
     const wn_q16_t travel = V_MID * 10 / 1000; /* v dt at 10 ms */
     wn_neighbour_table_t nb;
     rx_t a;
-    wn_q16_t lim;
+    const wn_q16_t lim = r2_receiver(&a);
     int i;
     (void)state;
-    rx_init(&a, WN_LEG_R2);
-    lim = a.cfg.coordination.pep_min_x;
     for (i = 0; i < 3; i++) {
         neutral(&nb);
-        nb.leg[neighbours[i]].state.pep_x = lim;
-        nb.leg[neighbours[i]].state.foot_x = lim + travel;
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim + travel;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 1);
-        nb.leg[neighbours[i]].state.foot_x = lim + travel + MM(1);
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim + travel + MM(1);
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 0);
-        nb.leg[neighbours[i]].state.foot_x = lim;
-        nb.leg[neighbours[i]].state.pep_x = lim + MM(1);
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim + MM(1);
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 0);
-        nb.leg[neighbours[i]].state = swinging();
-        nb.leg[neighbours[i]].state.pep_x = lim;
-        nb.leg[neighbours[i]].state.foot_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state = swinging();
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 0);
     }
@@ -499,6 +506,56 @@ static void test_neighbour_must_lift(void **state)
     nb.leg[WN_LEG_L1].state.foot_x = nb.leg[WN_LEG_L3].state.foot_x = lim;
     wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
     assert_int_equal(a.c.neighbour_must_lift, 0);
+}
+
+/* stance_left: the time until the soonest neighbour held back at pep_min_x must lift,
+ * (foot_x - pep_x) / v; -1 when none is held back so far, when it swings, or at v = 0. */
+static void test_stance_left(void **state)
+{
+    rx_t a;
+    const wn_q16_t lim = r2_receiver(&a);
+    wn_neighbour_table_t nb;
+    wn_q16_t want;
+    int i;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        neutral(&nb);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.stance_left, -1);
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim + MM(22);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        want = wn_div(MM(22), V_MID);
+        assert_true(wn_abs(a.c.stance_left - want) <= 1);
+        /* the foot already behind the PEP: it must lift now */
+        nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim - MM(3);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.stance_left, 0);
+        /* standing still: no stance runs out */
+        wn_coordination_step(&a.c, &a.cfg, &nb, 0);
+        assert_int_equal(a.c.stance_left, -1);
+        /* a PEP not yet at the limit can still be held back: no hurry for it */
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim + MM(1);
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.stance_left, -1);
+        nb.leg[R2_NEIGHBOURS[i]].state = swinging();
+        nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+        assert_int_equal(a.c.stance_left, -1);
+    }
+    /* two at the limit: the sooner one counts */
+    neutral(&nb);
+    nb.leg[WN_LEG_R1].state.pep_x = nb.leg[WN_LEG_L2].state.pep_x = lim;
+    nb.leg[WN_LEG_R1].state.foot_x = lim + MM(30);
+    nb.leg[WN_LEG_L2].state.foot_x = lim + MM(10);
+    wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_true(wn_abs(a.c.stance_left - wn_div(MM(10), V_MID)) <= 1);
+    /* L1 and L3 are no neighbours of R2 */
+    neutral(&nb);
+    nb.leg[WN_LEG_L1].state.pep_x = nb.leg[WN_LEG_L3].state.pep_x = lim;
+    nb.leg[WN_LEG_L1].state.foot_x = nb.leg[WN_LEG_L3].state.foot_x = lim;
+    wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_int_equal(a.c.stance_left, -1);
 }
 
 int main(void)
@@ -517,6 +574,7 @@ int main(void)
         cmocka_unit_test(test_invalid_no_effect),
         cmocka_unit_test(test_clipping),
         cmocka_unit_test(test_neighbour_must_lift),
+        cmocka_unit_test(test_stance_left),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -6,14 +6,15 @@
  * (stance at v = 0 and 0.03..0.25 m/s, swings with lifting and lowering, ground found
  * and ground missed, RS/PS ramps and partial values, an AEP that moves during the
  * swing and sometimes jumps behind the foot, re-anchoring transitions with a slipped
- * foot); this test replays the same Q16 inputs to wn_leg_movement_step.
+ * foot, every third swing hurried for a neighbour whose stance left runs down to 0); this
+ * test replays the same Q16 inputs to wn_leg_movement_step.
  * Two comparisons:
  *  - one tick from the float state (teacher-forced: the C target, lowering flag and
  *    low-pass outputs are set to the float model's before each step): the target
  *    within 2 LSB, the lowering flag equal on every tick. This is the arithmetic of
  *    one tick.
  *  - free running (the C keeps its own state): the target integrates v * lp(PS) * dt
- *    in stance and swing_speed * lp(RS) * dt in swing, so each tick's rounding (at most
+ *    in stance and (the hurried) swing speed * lp(RS) * dt in swing, so each tick's rounding (at most
  *    0.5 LSB for the product, plus the Q16 dt = 655/65536 s against 0.01 s, 5.5e-4
  *    relative) adds up until the next transition re-anchors it to the measured foot:
  *    |d target.x| <= 2 + ticks since the re-anchor / 2 LSB and at most 64 LSB (1 um);
@@ -52,6 +53,7 @@ static void test_config_matches_float_model(void **state)
     SAME(c.movement.aep_x, MV_CFG_AEP_X);
     SAME(c.movement.swing_height, MV_CFG_SWING_HEIGHT);
     SAME(c.movement.swing_speed, MV_CFG_SWING_SPEED);
+    SAME(c.movement.hurry_max, MV_CFG_HURRY_MAX);
     SAME(c.movement.height_gain, MV_CFG_HEIGHT_GAIN);
     SAME(c.movement.ground_search, MV_CFG_GROUND_SEARCH);
     SAME(c.movement.lowpass_tau_ms, MV_CFG_LOWPASS_TAU_MS);
@@ -66,7 +68,7 @@ static wn_vec2_t step_row(wn_leg_movement_t *m, const wn_movement_params_t *p, c
     foot.x = r->fx;
     foot.z = r->fz;
     return wn_leg_movement_step(m, p, foot, r->rstroke, r->transition, r->rs, r->ps, r->v,
-                                r->aep_x);
+                                r->aep_x, r->sl);
 }
 
 static void init_leg(wn_leg_movement_t *m)

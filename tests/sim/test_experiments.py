@@ -47,30 +47,64 @@ def test_a_held_middle_leg_is_coordinated_again_within_two_steps(tmp_path):
 
 
 def test_a_leg_held_as_its_return_stroke_falls_due_swings_first_when_let_go(tmp_path):
-    """R3 held 0.6 s late in its power stroke (at 0.8 of it) at 0.06 m/s from start seed 4, a
-    hold of experiment 3: its return stroke falls due during the hold. It keeps trying, holds
-    R2 back (rule 1) and swings when it is let go, before R2, coordinated at its first step.
-    When a held leg gave its return stroke up after 300 ms, R2 went first and R3 took 3."""
+    """R3 held 0.6 s late in its power stroke (at 0.8 of it, placed in the free walk as
+    experiment 3 places it) at 0.06 m/s from start seed 4, a hold of experiment 3: its return
+    stroke falls due during the hold. It keeps trying, holds R2 back (rule 1) and swings when
+    it is let go, before R2, coordinated at its first step. When a held leg gave its return
+    stroke up after 300 ms, R2 went first and R3 took 3."""
     import numpy as np
-    from walknet_sim import analysis, scenario
+    from walknet_sim import analysis, recovery, scenario
     from walknet_sim.recorder import LEGS
     from walknet_sim.simulation import run_scenario
 
-    hold = {"leg": "R3", "t_s": 9.53, "duration_s": 0.6}
-    data = {"duration_s": 24.0, "speed_mps": 0.06, "output": QUIET, "start": {"mode": "random", "seed": 4},
-            "perturbation": [hold]}
-    summary = run_scenario(scenario.from_dict(data), tmp_path, pictures=False)
+    data = {"duration_s": 24.0, "speed_mps": 0.06, "output": QUIET, "start": {"mode": "random", "seed": 4}}
+    run_scenario(scenario.from_dict(dict(data)), tmp_path / "free", pictures=False)
+    t_s = perturbation.hold_start(perturbation.stance_phases(tmp_path / "free", "R3", 8.0), 0.8)
+    hold = {"leg": "R3", "t_s": t_s, "duration_s": 0.6}
+    summary = run_scenario(scenario.from_dict(dict(data, perturbation=[hold])), tmp_path, pictures=False)
     assert summary["falls"] == 0
     assert summary["recovery"][0]["recovery_steps"] == 1
     s = analysis.as_series(tmp_path)
     release = hold["t_s"] + hold["duration_s"]
+    held = (s.t >= hold["t_s"]) & (s.t < release)
+    assert np.any(s.swing[LEGS.index("R3")][held] > 0)  # its return stroke fell due while it was held
     r3 = analysis.leg_events(s.swing[LEGS.index("R3")])
     r2 = analysis.leg_events(s.swing[LEGS.index("R2")])
     r3_down = s.t[r3.td][s.t[r3.td] >= release][0]     # the held leg's swing ends after the release
     assert r3_down - release < 0.5                     # one swing from where it was held
-    r2_up = s.t[r2.lo][s.t[r2.lo] >= hold["t_s"]][0]   # R2 waits for it
-    assert r2_up >= r3_down, (r2_up, r3_down)
-    assert np.sum((s.t[r2.lo] > hold["t_s"]) & (s.t[r2.lo] < r3_down)) == 0
+    # R2 waits for it: no lift-off of R2 during the hold or R3's swing, but for the last
+    # 30 ms of that swing (the lowering), which the measure does not count as an overlap
+    r2_up = s.t[r2.lo][s.t[r2.lo] >= hold["t_s"]][0]
+    assert r2_up >= r3_down - recovery.OVERLAP_TOLERANCE_S, (r2_up, r3_down)
+
+
+def test_a_swing_that_hurries_stops_the_delay_of_a_long_hold_from_going_round(tmp_path):
+    """L2 held 1.0 s late in its power stroke (at 0.8, placed as experiment 3 places it) at
+    0.22 m/s from start seed 1. Released, L2 and R2 are both overdue, and R2, held back at its
+    most posterior PEP, has to lift during L2's swing; without the hurry (hurry_max 1) that
+    delay goes on round the robot (L1-R1, then L1-L2 overlap) and L2 needs 3 steps. With it
+    the swings that a neighbour at its limit waits for land sooner: fewer overlaps after the
+    release, and L2 is back within 2 steps."""
+    from walknet_sim import analysis, recovery, scenario
+    from walknet_sim.simulation import run_scenario
+
+    got = {}
+    for hurry_max in (1.0, None):
+        data = {"duration_s": 18.0, "speed_mps": 0.22, "output": QUIET, "start": {"mode": "random", "seed": 1}}
+        if hurry_max is not None:
+            data["controller"] = {"movement": {"hurry_max": hurry_max}}
+        out = tmp_path / str(hurry_max)
+        run_scenario(scenario.from_dict(dict(data)), out / "free", pictures=False)
+        t_s = perturbation.hold_start(perturbation.stance_phases(out / "free", "L2", 8.0), 0.8)
+        hold = {"leg": "L2", "t_s": t_s, "duration_s": 1.0}
+        summary = run_scenario(scenario.from_dict(dict(data, perturbation=[hold])), out, pictures=False)
+        assert summary["falls"] == 0
+        after = [o for o in recovery.neighbour_overlaps(analysis.as_series(out)) if o[0] > t_s + 1.0]
+        got[hurry_max] = (summary["recovery"][0]["recovery_steps"], len(after))
+    (plain, plain_overlaps), (hurried, hurried_overlaps) = got[1.0], got[None]
+    assert plain == 3, got
+    assert hurried is not None and hurried <= 2, got
+    assert hurried_overlaps < plain_overlaps, got
 
 
 def test_the_control_finds_an_undisturbed_walk_coordinated_at_its_first_step(tmp_path):
@@ -113,16 +147,19 @@ def test_random_starts_become_regular_within_five_steps(tmp_path):
 
 
 def test_a_start_that_ties_the_contralateral_pairs_is_parted_by_rule1_one_tick_ahead(tmp_path):
-    """The start that experiment 4 found (seed 99 at 0.05 m/s): both hind legs lift in the
-    same tick, and without rule 1 one tick ahead (r1_yield = 0) every contralateral pair then
-    stays in phase for the whole run; with it the walk is regular within 5 steps."""
-    rows = _rows({"base": {"duration_s": 20.0, "speed_mps": 0.05, "output": QUIET,
-                           "start": {"mode": "random", "seed": 99}},
+    """The same-x start (Fig 7b): the left and right agents are identical, so from the same x
+    the contralateral legs reach their PEPs in the same ticks, and each sees the other's state
+    of the tick before. Without rule 1 one tick ahead (r1_yield = 0) the pairs part only slowly
+    (at 0.25 m/s not within 5 steps); with it the walk is regular within 5 steps and sooner.
+    (The random start of experiment 4 that first showed the tie, seed 99 at 0.05 m/s, no
+    longer ties with the faster swing of the hurry's version.)"""
+    rows = _rows({"base": {"duration_s": 20.0, "speed_mps": 0.25, "output": QUIET, "start": {"mode": "same-x"}},
                   "grid": {"controller.coordination.r1_yield": [0, 1]}}, tmp_path)
     by = {r["controller.coordination.r1_yield"]: r for r in rows}
     assert not starts.success(by[0]), by[0]["steps_to_regular"]
     assert starts.success(by[1]), by[1]["steps_to_regular"]
-    assert by[1]["phase_contralateral.R3/L3.phase"] == pytest.approx(0.5, abs=0.1)
+    assert by[1]["steps_to_regular"] < by[0]["steps_to_regular"]
+    assert by[1]["phase_contralateral.R1/L1.phase"] == pytest.approx(0.5, abs=0.1)
 
 
 def test_ground_a_low_obstacle_is_crossed_and_one_above_the_hips_is_not(tmp_path):

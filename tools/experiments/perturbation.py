@@ -48,6 +48,13 @@ def stance_phases(run, leg: str, after_s: float) -> tuple[float, float]:
     return float(s.t[td[k[0]]]), float(s.t[lo[k[0]]])
 
 
+def hold_start(stance: tuple[float, float], frac: float) -> float:
+    """The start of a hold at the fraction frac of a power stroke (touchdown, lift-off), s,
+    to the 10 ms of the control tick."""
+    td, lo = stance
+    return round(td + frac * (lo - td), 2)
+
+
 def control_steps(run, placements) -> list:
     """recovery_steps of each (leg, t_s, duration_s) in the undisturbed walk of a run (its
     directory or its GaitSeries): the measure applied where a hold would be, to a walk that
@@ -91,8 +98,7 @@ def main() -> int:
         free_walk = analysis.as_series(free_dir)  # read once: every placement and the control use it
         stances = {leg: stance_phases(free_walk, leg, ex["hold_after_s"]) for leg in ex["legs"]}
         for leg, hold, frac in itertools.product(ex["legs"], ex["hold_s"], ex["stance_fraction"]):
-            td, lo = stances[leg]
-            t_s = round(td + frac * (lo - td), 2)
+            t_s = hold_start(stances[leg], frac)
             placements[(leg, hold, t_s)] = (seed, v, leg, hold, frac, t_s)
             runs.append([{"leg": leg, "t_s": t_s, "duration_s": hold}])
         steps = control_steps(free_walk, [(p[0]["leg"], p[0]["t_s"], p[0]["duration_s"]) for p in runs])

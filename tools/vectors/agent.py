@@ -82,6 +82,7 @@ def main(out):
     w("/* the float model's config (Q16), checked against wn_config_default */")
     cfg_items = [("pep_x", m["pep_x"]), ("aep_x", m["aep_x"]), ("stance_height", m["stance_height"]),
                  ("swing_height", m["swing_height"]), ("swing_speed", m["swing_speed"]),
+                 ("hurry_max", m["hurry_max"]),
                  ("height_gain", m["height_gain"]), ("ground_search", m["ground_search"]),
                  ("lowpass_tau_ms", m["lowpass_tau_ms"]), ("max_lead", m["max_lead"])]
     cfg_items += [(k2, c[k2]) for k2 in COORDINATION_PARAMS]

@@ -105,9 +105,12 @@ def main(out):
         elif rs_state and since > 5:
             aep_x = aep + 0.004 * math.sin(since / 3.0)
         aep_x = dq(aep_x)
-        t = mv.step(p, foot, 1 if rs_state else 0, transition, rs, ps, v, aep_x)
+        # a neighbour held back at its most posterior PEP (the hurry): every third step its
+        # stance left runs down from 0.2 s through the lowering allowance to 0
+        sl = dq(max(0.20 - 0.01 * since, 0.0)) if cycle % 3 == 1 else -1.0
+        t = mv.step(p, foot, 1 if rs_state else 0, transition, rs, ps, v, aep_x, sl)
         target = list(t)
-        rows.append((foot, 1 if rs_state else 0, transition, rs, ps, v, aep_x, t, mv.lowering,
+        rows.append((foot, 1 if rs_state else 0, transition, rs, ps, v, aep_x, sl, t, mv.lowering,
                      mv.rs_lp.y, mv.ps_lp.y))
 
     L = []
@@ -116,17 +119,17 @@ def main(out):
     w("#ifndef MOVEMENT_VECTORS_H\n#define MOVEMENT_VECTORS_H\n#include <stdint.h>")
     w(f"#define MV_LEG {LEG}\n#define MV_TICKS {TICKS}")
     w("/* the float model's config (Q16), checked against wn_config_default */")
-    for name in ("stance_height", "pep_x", "aep_x", "swing_height", "swing_speed", "height_gain",
+    for name in ("stance_height", "pep_x", "aep_x", "swing_height", "swing_speed", "hurry_max", "height_gain",
                  "ground_search", "lowpass_tau_ms", "max_lead"):
         w(f"#define MV_CFG_{name.upper()} ({q16(p[name])})")
     w(f"#define MV_CFG_CONTROL_PERIOD_MS {p['control_period_ms']}")
     w(f"#define MV_FOOT0_X ({q16(rows[0][0][0])})\n#define MV_FOOT0_Z ({q16(-h)})")
-    w("typedef struct { int32_t fx, fz; uint8_t rstroke, transition; int32_t rs, ps, v, aep_x;")
+    w("typedef struct { int32_t fx, fz; uint8_t rstroke, transition; int32_t rs, ps, v, aep_x, sl;")
     w("  int32_t tx, tz; uint8_t lowering; int32_t lrs, lps; } mv_row_t;")
     w("static const mv_row_t MV_ROWS[MV_TICKS] = {")
-    for f, rsf, tr, rs, ps, v, aep_x, t, low, lrs, lps in rows:
-        w("{%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d}," % (
-            q16(f[0]), q16(f[1]), rsf, tr, q16(rs), q16(ps), q16(v), q16(aep_x),
+    for f, rsf, tr, rs, ps, v, aep_x, sl, t, low, lrs, lps in rows:
+        w("{%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d}," % (
+            q16(f[0]), q16(f[1]), rsf, tr, q16(rs), q16(ps), q16(v), q16(aep_x), q16(sl),
             q16(t[0]), q16(t[1]), low, q16(lrs), q16(lps)))
     w("};\n#endif")
     Path(out).parent.mkdir(parents=True, exist_ok=True)

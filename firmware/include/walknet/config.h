@@ -38,6 +38,8 @@ typedef struct {
     wn_q16_t aep_x;           /* default AEP, m */
     wn_q16_t swing_height;    /* lift of the tarsus above stance level in return stroke, m */
     wn_q16_t swing_speed;     /* forward tarsus speed in return stroke (speed independent), m/s */
+    wn_q16_t hurry_max;       /* a swing hurries for a neighbour that must lift (an addition,
+                               * leg_movement.c) up to this times swing_speed; 1 = never, 1 */
     wn_q16_t height_gain;     /* gain of the z position controller, 1/s */
     wn_q16_t ground_search;   /* how far below stance level a swing may search for ground, m */
     wn_q16_t lowpass_tau_ms;  /* low-pass of the state output before it becomes a velocity, ms (Q16) */

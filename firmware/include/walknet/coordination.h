@@ -15,6 +15,8 @@
  * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether a sender whose
  * rule 1 inhibits this leg (its caudal leg; for a right leg also the left one) starts its
  * return stroke in this tick; the agent then waits one tick.
+ * A neighbour held back as far as it can be (an addition): neighbour_must_lift says that one
+ * lifts now, stance_left how long until it must; a return stroke hurries to land before then.
  */
 #ifndef WALKNET_COORDINATION_H
 #define WALKNET_COORDINATION_H
@@ -40,6 +42,10 @@ typedef struct {
                                * v dt); 0 when r1_yield is off or that rule 1 weight is 0 */
     uint8_t neighbour_must_lift; /* 1 = a neighbour in stance has its PEP at pep_min_x and its
                                   * foot within v dt of it: it lifts now, whatever holds it */
+    wn_q16_t stance_left;     /* the power stroke left to the neighbour that must lift soonest:
+                               * in stance with its PEP at pep_min_x, (foot_x - pep_x) / v, s;
+                               * -1 if no neighbour is held back so far (the swing's hurry,
+                               * leg_movement.c) */
 } wn_coordination_t;
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg);

@@ -5,7 +5,9 @@
  * filtered PS output times the central command v (the gain of all power stroke
  * units), and a position (height) controller along z towards -stance_height.
  * Return stroke: lift, move towards the AEP at a speed-independent swing speed,
- * then lower until ground contact (GC) ends the return stroke.
+ * then lower until ground contact (GC) ends the return stroke. The swing hurries (up to
+ * hurry_max times the swing speed, an addition) to land before a neighbour that has been
+ * held back as far as it can be must lift (stance_left of coordination.h).
  * Output: the tarsus target for this tick, m relative to the hip (Q16).
  */
 #ifndef WALKNET_LEG_MOVEMENT_H
@@ -28,11 +30,19 @@ void wn_leg_movement_init(wn_leg_movement_t *m, wn_vec2_t foot, int in_return_st
  * One tick. foot: measured tarsus (m); return_stroke: the state after this tick's
  * state-net step; transition: the state changed this tick (re-anchor the integrator
  * to the measured foot); rs, ps: the state outputs mapped to 0..1 (Q16); v: the
- * power-stroke gain (the speed command, 0 = hold), m/s; aep_x: the current AEP, m.
+ * power-stroke gain (the speed command, 0 = hold), m/s; aep_x: the current AEP, m;
+ * stance_left: s until a neighbour must lift (coordination.h), -1 if none: the swing hurries.
  * Returns the tarsus target (m, relative to the hip).
  */
 wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t *p,
                                wn_vec2_t foot, int return_stroke, int transition,
-                               wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x);
+                               wn_q16_t rs, wn_q16_t ps, wn_q16_t v, wn_q16_t aep_x,
+                               wn_q16_t stance_left);
+
+/* The forward speed of a return stroke whose target is at x: swing_speed, or, when a
+ * neighbour must lift in stance_left s (>= 0), the speed that reaches aep_x HURRY_LOWER_MS
+ * before then, at most hurry_max * swing_speed. m/s. */
+wn_q16_t wn_leg_movement_swing_speed(const wn_movement_params_t *p, wn_q16_t x, wn_q16_t aep_x,
+                                     wn_q16_t stance_left);
 
 #endif

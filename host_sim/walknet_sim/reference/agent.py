@@ -70,7 +70,8 @@ def default_config(leg):
             "pep_x": -L / 2,
             "aep_x": L / 2,
             "swing_height": 0.040,
-            "swing_speed": 0.350,
+            "swing_speed": 0.400,
+            "hurry_max": 1.5,
             "height_gain": 30.0,
             "ground_search": 0.020,
             "lowpass_tau_ms": 30.0,
@@ -175,7 +176,7 @@ class Agent:
         # a return stroke whose foot is still on the ground stays anchored to the foot
         reanchor = transition or (swing_now and not self.left_ground)
         target = self.move.step(p, foot, swing_now, reanchor, self.net.rs01(),
-                                self.net.ps01(), v, aep_x)
+                                self.net.ps01(), v, aep_x, self.coord.stance_left)
         q, iters = self.mmc.inverse(g, target, cfg["mmc_iterations"], cfg["mmc_tol"])
         since = min(now - self.touchdown_ms, MS_SINCE_TOUCHDOWN_MAX)
         return {

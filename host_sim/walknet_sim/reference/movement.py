@@ -7,6 +7,22 @@ every state transition so it cannot wind up.
 
 from . import filters as _filters
 
+HURRY_LOWER_S = 0.040  # HURRY_LOWER_MS of leg_movement.c
+
+
+def swing_speed(p, x, aep_x, stance_left):
+    """wn_leg_movement_swing_speed: swing_speed, or, while a neighbour must lift in
+    stance_left s (>= 0), the speed that reaches the AEP HURRY_LOWER_S before then, at most
+    hurry_max * swing_speed (the hurry, an addition to the paper)."""
+    fastest = p["swing_speed"] * p["hurry_max"]
+    dist = aep_x - x
+    if stance_left < 0.0 or dist <= 0.0:
+        return p["swing_speed"]
+    t = stance_left - HURRY_LOWER_S
+    if t <= 0.0:
+        return fastest
+    return max(p["swing_speed"], min(dist / t, fastest))
+
 
 class LegMovement:
     def __init__(self, foot, in_return_stroke):
@@ -15,9 +31,10 @@ class LegMovement:
         self.target = [foot[0], foot[1]]
         self.lowering = 0
 
-    def step(self, p, foot, return_stroke, transition, rs, ps, v, aep_x):
+    def step(self, p, foot, return_stroke, transition, rs, ps, v, aep_x, stance_left=-1.0):
         """One tick. p: movement params (dict, SI units); foot: measured (x, z);
-        rs, ps: state outputs 0..1; v: speed command (0 = hold); aep_x: current AEP.
+        rs, ps: state outputs 0..1; v: speed command (0 = hold); aep_x: current AEP;
+        stance_left: s until a neighbour must lift (Coordination.stance_left), -1 none.
         Returns the tarsus target (x, z)."""
         dt_ms = p["control_period_ms"]
         dt = dt_ms / 1000.0
@@ -36,7 +53,7 @@ class LegMovement:
             if not self.lowering and tx >= aep_x:
                 self.lowering = 1
             if tx < aep_x:
-                tx = min(tx + p["swing_speed"] * lrs * dt, aep_x)
+                tx = min(tx + swing_speed(p, tx, aep_x, stance_left) * lrs * dt, aep_x)
             if self.lowering:
                 zref = -p["stance_height"] - p["ground_search"]
             else:
