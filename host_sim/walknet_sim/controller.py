@@ -8,7 +8,7 @@ config struct (never by rebuilding the firmware).
     [controller.coordination]      # every leg
     r2_contra = 0.3
     [controller.R2.movement]       # one leg (L1 ... R3), over the table for every leg
-    swing_speed = 0.4
+    swing_speed = 0.45
 
 A sweep names the same fields with dots: "controller.coordination.r2_contra",
 "controller.R2.movement.swing_speed".
