@@ -145,28 +145,39 @@ static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s
     return w != 0 && gap <= closing;
 }
 
-/* Does the neighbour s (0: none) have to start its return stroke now, whatever holds it? */
+/* Is the neighbour s (0: none) held back as far as it can be: in its power stroke with its
+ * PEP at the most posterior position (pep_min_x)? */
+static int held_back(const wn_coordination_params_t *p, const wn_leg_state_t *s)
+{
+    return s != 0 && sender_in_stance(s) && s->pep_x <= p->pep_min_x;
+}
+
+/* Does the neighbour s have to start its return stroke now, whatever holds it? */
 static int must_lift(const wn_coordination_params_t *p, const wn_leg_state_t *s, wn_q16_t travel)
 {
-    return s != 0 && sender_in_stance(s) && s->pep_x <= p->pep_min_x &&
-           wn_sub(s->foot_x, s->pep_x) <= travel;
+    return held_back(p, s) && wn_sub(s->foot_x, s->pep_x) <= travel;
 }
 
-/* The power stroke left to the neighbour s (0: none) if its PEP is at pep_min_x, s (Q16):
- * (foot_x - pep_x) / v, at least 0; -1 if it is not held back so far, swings, or v is below
- * 1 mm/s (a leg standing still has no stance to run out of). */
-static wn_q16_t stance_left(const wn_coordination_params_t *p, const wn_leg_state_t *s, wn_q16_t v)
+/* The smaller of gap, the stance travel left so far (m, -1: no neighbour held back yet), and
+ * that of the neighbour s if it is held back, foot_x - pep_x, at least 0. */
+static wn_q16_t nearer(const wn_coordination_params_t *p, wn_q16_t gap, const wn_leg_state_t *s)
 {
-    if (s == 0 || !sender_in_stance(s) || s->pep_x > p->pep_min_x || v < WN_Q16_MILLI(1)) {
-        return -1;
+    wn_q16_t g;
+    if (!held_back(p, s)) {
+        return gap;
     }
-    return wn_div(wn_max(wn_sub(s->foot_x, s->pep_x), 0), v);
+    g = wn_max(wn_sub(s->foot_x, s->pep_x), 0);
+    return gap < 0 ? g : wn_min(gap, g);
 }
 
-/* The sooner of two stance_left values (-1: none). */
-static wn_q16_t sooner(wn_q16_t a, wn_q16_t b)
+/* stance_left (s, Q16): the travel left to the nearest held-back neighbour over v; -1 if none,
+ * or v below 1 mm/s (a leg standing still has no stance to run out of). One divide for the
+ * three neighbours: wn_div is monotonic in its dividend, so it is the smallest of theirs. */
+static wn_q16_t stance_left(const wn_coordination_params_t *p, const wn_leg_state_t *cau,
+                            const wn_leg_state_t *ros, const wn_leg_state_t *con, wn_q16_t v)
 {
-    return a < 0 ? b : (b < 0 ? a : wn_min(a, b));
+    const wn_q16_t gap = nearer(p, nearer(p, nearer(p, -1, cau), ros), con);
+    return (gap < 0 || v < WN_Q16_MILLI(1)) ? -1 : wn_div(gap, v);
 }
 
 /* v dt, m: one tick of stance travel. In 32 bits (a 64-bit divide is a library call of about
@@ -247,8 +258,7 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, travel);
     c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
                                        must_lift(p, con, travel));
-    c->stance_left = sooner(sooner(stance_left(p, cau, v), stance_left(p, ros, v)),
-                            stance_left(p, con, v));
+    c->stance_left = stance_left(p, cau, ros, con, v);
     /* The paper clips influence 4 in the positive range only; its negative range is bounded
      * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
      * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */

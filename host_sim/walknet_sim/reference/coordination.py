@@ -132,7 +132,7 @@ class Coordination:
         self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
         self.sender_lifting = False    # rule 1 one tick ahead: see _sender_lifting()
         self.neighbour_must_lift = False  # a neighbour lifts now, whatever holds it: _must_lift()
-        self.stance_left = -1.0  # s until a neighbour held back at pep_min_x must lift: _stance_left()
+        self.stance_left = -1.0  # s until a neighbour held back at pep_min_x must lift: step()
 
     def step(self, nb, v):
         """nb: list of 6 entries (dict with 'valid' and 'state') indexed by leg."""
@@ -169,28 +169,24 @@ class Coordination:
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
         self.sender_lifting = self._sender_lifting(e_cau, e_con if _is_right(leg) else None, v)
         self.neighbour_must_lift = any(self._must_lift(e, v) for e in (e_cau, e_ros, e_con))
-        left = [t for t in (self._stance_left(e, v) for e in (e_cau, e_ros, e_con)) if t >= 0.0]
-        self.stance_left = min(left) if left else -1.0
+        gaps = [max(_get(e, "foot_x") - _get(e, "pep_x"), 0.0) for e in (e_cau, e_ros, e_con) if self._held_back(e)]
+        # stance_left of coordination.c: the nearest held-back neighbour's travel over v
+        self.stance_left = min(gaps) / v if gaps and v >= 0.001 else -1.0
         return self.pep_x, self.aep_x
 
     def _travel(self, v):
         """v dt, m (v clipped to [0, 100 m/s], as coordination.c does)."""
         return min(max(v, 0.0), 100.0) * self.cfg["movement"]["control_period_ms"] / 1000.0
 
-    def _must_lift(self, s, v):
-        """must_lift of coordination.c: the neighbour s, in stance, has its PEP at the most
-        posterior position (pep_min_x) and its foot within one tick of travel of it."""
-        return (s is not None and _in_stance(s) and _get(s, "pep_x") <= self.cfg["coordination"]["pep_min_x"]
-                and _get(s, "foot_x") - _get(s, "pep_x") <= self._travel(v))
+    def _held_back(self, s):
+        """held_back of coordination.c: the neighbour s, in stance, has its PEP at the most
+        posterior position (pep_min_x)."""
+        return s is not None and _in_stance(s) and _get(s, "pep_x") <= self.cfg["coordination"]["pep_min_x"]
 
-    def _stance_left(self, s, v):
-        """stance_left of coordination.c: s until the neighbour s, in stance with its PEP at
-        pep_min_x, must lift, (foot_x - pep_x) / v (at least 0); -1 if it is not held back so
-        far, swings, or v < 1 mm/s."""
-        if (s is None or not _in_stance(s) or _get(s, "pep_x") > self.cfg["coordination"]["pep_min_x"]
-                or v < 0.001):
-            return -1.0
-        return max(_get(s, "foot_x") - _get(s, "pep_x"), 0.0) / v
+    def _must_lift(self, s, v):
+        """must_lift of coordination.c: s is held back and its foot within one tick of travel
+        of its PEP."""
+        return self._held_back(s) and _get(s, "foot_x") - _get(s, "pep_x") <= self._travel(v)
 
     def _lifts_now(self, k, s, v, w):
         """The sender, in stance, closes the gap between its foot and the PEP it broadcast
