@@ -78,8 +78,10 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     /* Not in the paper: each leg sees its neighbours' last tick, so two legs that reach their
      * PEPs in the same tick both lift, and stay in phase; in the lockstep simulator one
      * random start kept every contralateral pair in phase for 20 s. Rule 1 one tick ahead
-     * parts such a tie (docs/experiments.md, experiment 4). */
-    c->r1_yield = 1;
+     * parts such a tie (docs/experiments.md, experiment 4). A leg waits up to 3 ticks while the
+     * sender still looks about to lift: its gap can close a tick later than its rate said, and
+     * a leg that waited one tick only then lifted with it (experiment 3). */
+    c->r1_yield = 3;
     /* Peak about 0.5 L, the later Walknet's value; a front leg has no rostral neighbour
      * whose rule 3 could help it back into its slot after a disturbance, so it gets more. */
     c->r2_ipsi = seg == 0 ? WN_Q16_MILLI(1500) : WN_Q16_MILLI(1000);
@@ -97,9 +99,11 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     c->r3_contra = WN_Q16_MILLI(30);
     c->r3_contra_start = WN_Q16_MILLI(500);
     c->r3_contra_v = WN_Q16_INT(2);
-    /* The NL characteristic's clip (Fig 5) is not given in the paper: clipped at -1 the ramp
-     * continues below its threshold, so a partner early in its stance holds the PEP back. */
-    c->r3_contra_min = -WN_Q16_ONE;
+    /* The NL characteristic's clip (Fig 5) is not given in the paper: clipped below 0 the ramp
+     * continues below its threshold, so a partner early in its stance holds the PEP back; at
+     * -0.5 (half of r3_contra), with r1_yield 3, no held leg of experiment 3 takes more than 2
+     * steps to come back (-1: 1078 of 1080 holds; docs/experiments.md, experiment 3). */
+    c->r3_contra_min = -WN_Q16_HALF;
     c->r4_gain = WN_Q16_MILLI(125);
     c->r4_v = WN_Q16_MILLI(500);           /* gain + 0.5 per m/s: 0.25 at 0.25 m/s */
     c->r4_max = WN_Q16_MILLI(10);
@@ -226,7 +230,7 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"coordination.min_step", WN_Q16_MILLI(1), WN_Q16_INT(1)},
         {"coordination.r3_width", WN_Q16_MILLI(1), WN_Q16_INT(1)},
         {"coordination.v_min_log", WN_Q16_MILLI(1), WN_Q16_INT(10)},
-        {"coordination.r1_yield", 0, 1},                      /* a flag, not Q16 */
+        {"coordination.r1_yield", 0, 10},                     /* ticks, not Q16 */
     };
     const int32_t top_v[] = {(int32_t)cfg->state_net, (int32_t)cfg->mmc_iterations,
                              cfg->mmc_tol, (int32_t)cfg->stale_after_ms};

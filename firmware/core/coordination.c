@@ -28,7 +28,8 @@
  * leg is about to lift: in stance, the gap between its foot and the PEP it
  * broadcast (foot_x - pep_x, m) closes within one tick, at the rate it closed in the last
  * tick (the foot moves back and the PEP of a leg whose partner moves through its stance
- * moves forward) but at least one tick of stance travel (v dt). The priority goes one way
+ * moves forward) but at least one tick of stance travel (v dt); the agent waits while that
+ * holds, at most r1_yield ticks in a row (leg_agent.c). The priority goes one way
  * only, so that two legs never both wait: caudal before rostral (the direction of the
  * paper's rule 1), left before right.
  * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
@@ -197,7 +198,7 @@ static int sender_lifting(wn_coordination_t *c, const wn_config_t *cfg,
     /* both senders every tick, so that each one's gap memory stays current */
     const int from_cau = sender_lifts_now(c, 0, cau, travel, p->r1_ipsi);
     const int from_con = sender_lifts_now(c, 1, cfg->leg >= WN_LEG_R1 ? con : 0, travel, p->r1_contra);
-    return p->r1_yield && (from_cau || from_con);
+    return p->r1_yield != 0 && (from_cau || from_con);
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)

@@ -118,9 +118,9 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
                   (!a->after_block || foot.x <= wn_sub(a->block_x, BLOCKED_BACK));
     /* rule 1 one tick ahead (coordination.c) */
-    if (pep_reached && a->coord.sender_lifting && !a->yielded) {
+    if (pep_reached && a->coord.sender_lifting && a->yielded < cfg->coordination.r1_yield) {
         pep_reached = 0;
-        a->yielded = 1;
+        a->yielded++;
     } else {
         a->yielded = 0;
     }

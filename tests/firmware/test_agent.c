@@ -341,23 +341,39 @@ static void test_rule1_one_tick_ahead_parts_a_tie(void **state)
     assert_true(lo_r >= td_l); /* after the left leg's return stroke, not with it */
 }
 
-/* The wait lasts one tick and never two in a row: a sender that stays behind its PEP
- * without lifting delays the leg by exactly one tick. Only the PEP that the sender
- * broadcasts differs between the two runs (rules 2 and 3 read its foot, not its PEP). */
-static int first_liftoff_with(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep)
+static void sender_in_stance_at(wn_neighbour_table_t *nb, wn_leg_id_t sender, wn_q16_t pep)
+{
+    nb->leg[sender].valid = 1;
+    nb->leg[sender].state.swing = 0;
+    nb->leg[sender].state.ground_contact = 1;
+    nb->leg[sender].state.foot_x = MM(20);
+    nb->leg[sender].state.foot_z = MM(-110);
+    nb->leg[sender].state.pep_x = pep;
+    nb->leg[sender].state.ms_since_touchdown = 1000;
+}
+
+/* The tick of rx's first lift-off beside a sender in stance at sender_pep (foot at 20 mm).
+ * late >= 0: from tick late the sender looks about to lift (its gap half a millimetre, under
+ * one tick of travel), lifts in tick late + 1 (rx hears it in the air from late + 2), swings
+ * for 15 ticks and stands at sender_pep again. */
+static int first_liftoff(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep, int r1_yield,
+                         int late)
 {
     leg_t l;
     wn_neighbour_table_t nb;
     int k;
     memset(&nb, 0, sizeof(nb));
-    nb.leg[sender].valid = 1;
-    nb.leg[sender].state.ground_contact = 1;
-    nb.leg[sender].state.foot_x = MM(20);
-    nb.leg[sender].state.foot_z = MM(-110);
-    nb.leg[sender].state.pep_x = sender_pep;
-    nb.leg[sender].state.ms_since_touchdown = 1000;
     leg_start(&l, rx, -30, -110);
+    l.a.cfg.coordination.r1_yield = (uint8_t)r1_yield;
     for (k = 0; k < 300; k++) {
+        if (late < 0 || k < late || k >= late + 17) {
+            sender_in_stance_at(&nb, sender, sender_pep);
+        } else if (k < late + 2) {
+            sender_in_stance_at(&nb, sender, MM(20) - WN_Q16_MILLI(1) / 2);
+        } else {
+            nb.leg[sender].state.swing = 1;
+            nb.leg[sender].state.ground_contact = 0;
+        }
         if (leg_tick_nb(&l, 1, 100, &nb).own.swing) {
             return k;
         }
@@ -365,22 +381,56 @@ static int first_liftoff_with(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sende
     return -1;
 }
 
-static void test_yield_waits_one_tick_only(void **state)
+/* The wait lasts at most r1_yield ticks in a row: a sender that stays behind its PEP without
+ * lifting delays the leg by exactly that many ticks. Only the PEP that the sender
+ * broadcasts differs between the runs (rules 2 and 3 read its foot, not its PEP). */
+static int first_liftoff_with(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep, int r1_yield)
 {
-    int free_lo, lo;
+    return first_liftoff(rx, sender, sender_pep, r1_yield, -1);
+}
+
+static void test_yield_waits_at_most_r1_yield_ticks(void **state)
+{
+    int free_lo, n;
     (void)state;
-    /* R2 waits for L2 (left before right) and for R3 (caudal before rostral) */
-    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40));
-    lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(20));
-    assert_true(free_lo > 0);
-    assert_int_equal(lo, free_lo + 1);
-    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(-40));
-    assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(20)), free_lo + 1);
-    /* L2 does not wait for R2, nor R2 for its rostral neighbour R1 */
-    free_lo = first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(-40));
-    assert_int_equal(first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(20)), free_lo);
-    free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(-40));
-    assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(20)), free_lo);
+    for (n = 1; n <= 3; n += 2) {
+        /* R2 waits for L2 (left before right) and for R3 (caudal before rostral) */
+        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40), n);
+        assert_true(free_lo > 0);
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(20), n), free_lo + n);
+        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(-40), n);
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(20), n), free_lo + n);
+        /* L2 does not wait for R2, nor R2 for its rostral neighbour R1 */
+        free_lo = first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(-40), n);
+        assert_int_equal(first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(20), n), free_lo);
+        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(-40), n);
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(20), n), free_lo);
+    }
+}
+
+/* A sender that looks about to lift from the tick the leg reaches its PEP but lifts only a
+ * tick later, as a sender whose PEP creeps towards its foot does (experiment 3: two hind legs
+ * exciting each other through the contralateral rule 3). Waiting one tick, R2 lifts in the
+ * very tick L2 does and both swing; waiting up to three, it sees L2 in the air and rule 1
+ * holds it through L2's return stroke (15 ticks, short enough that R2 does not reach
+ * pep_min_x meanwhile). */
+static int liftoff_beside_a_late_sender(int r1_yield, int *sender_lo)
+{
+    const int f = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40), r1_yield);
+    *sender_lo = f + 1;
+    return first_liftoff(WN_LEG_R2, WN_LEG_L2, MM(-40), r1_yield, f);
+}
+
+static void test_yield_outlasts_a_sender_that_lifts_a_tick_late(void **state)
+{
+    int sender_lo, lo;
+    (void)state;
+    lo = liftoff_beside_a_late_sender(1, &sender_lo);
+    assert_int_equal(lo, sender_lo); /* the tie */
+    lo = liftoff_beside_a_late_sender(3, &sender_lo);
+    printf("late sender: lifts at tick %d, in the air to %d; R2 lifts at %d\n", sender_lo,
+           sender_lo + 15, lo);
+    assert_true(lo > sender_lo + 15);
 }
 
 static void test_config_matches_float_model(void **state)
@@ -520,7 +570,8 @@ int main(void)
         cmocka_unit_test(test_held_leg_gives_way_to_a_neighbour_that_must_lift),
         cmocka_unit_test(test_blocked_sliding_return_stroke_ends),
         cmocka_unit_test(test_rule1_one_tick_ahead_parts_a_tie),
-        cmocka_unit_test(test_yield_waits_one_tick_only),
+        cmocka_unit_test(test_yield_waits_at_most_r1_yield_ticks),
+        cmocka_unit_test(test_yield_outlasts_a_sender_that_lifts_a_tick_late),
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
     };

@@ -362,7 +362,7 @@ static void test_rule3_contra(void **state)
 }
 
 /* The lower branch of the contralateral rule 3 (r3_contra_min): R1 early in its stance
- * moves L1's PEP back, at most by r3_contra; the shift rises with R1's travel through the
+ * moves L1's PEP back, at most by -r3_contra_min * r3_contra; the shift rises with R1's travel through the
  * threshold to the forward clip; a lifted R1 gives none (its rule 1 acts then). */
 static void test_rule3_contra_holds_back_early(void **state)
 {
@@ -379,8 +379,8 @@ static void test_rule3_contra_holds_back_early(void **state)
     mid = shift3_after(&f, &nb, WN_LEG_R1, stance_at(MM(0)));
     late = shift3_after(&f, &nb, WN_LEG_R1, stance_at(MM(-38)));
     assert_true(early < 0);
-    assert_true(early >= wn_mul(f.cfg.coordination.r3_contra_min, r3));
-    assert_int_equal(early, -r3); /* f = 0 is more than r3_width below the threshold 0.26 */
+    /* f = 0 is more than r3_width below the threshold 0.26: at the lower clip */
+    assert_int_equal(early, wn_mul(f.cfg.coordination.r3_contra_min, r3));
     assert_true(mid > early && late > mid);
     assert_int_equal(late, r3);
     assert_int_equal(shift3_after(&f, &nb, WN_LEG_R1, swinging()), 0);

@@ -56,10 +56,10 @@ typedef struct {
                                 * paper, whose rule 1 acts rostrally only: docs/firmware.md), m */
     wn_q16_t r1_contra;        /* the same while the contralateral leg swings (an addition to
                                 * the paper, as in the later Walknet: docs/firmware.md), m */
-    uint8_t r1_yield;          /* 1 = rule 1 one tick ahead: a leg waits one tick when a sender
-                                * that inhibits it is about to lift in the same tick (caudal
-                                * before rostral, left before right; an addition: the
-                                * tie-breaker of docs/firmware.md section 3), 0 = off */
+    uint8_t r1_yield;          /* rule 1 one tick ahead: the most ticks a leg waits while a
+                                * sender that inhibits it is about to lift (caudal before
+                                * rostral, left before right; an addition: the tie-breaker of
+                                * docs/firmware.md section 3), 0 = off */
     wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1 */
     wn_q16_t r2_contra;        /* the same from the contralateral leg of the segment, 1 */
     wn_q16_t bp_tau_low_ms;    /* band-pass (Fig 6): low-pass time constant 1/x_L, ms (Q16) */

@@ -14,7 +14,7 @@
  * PEP = default + influences 1-3, clipped; AEP = default + influence 4. Metres, Q16.
  * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether a sender whose
  * rule 1 inhibits this leg (its caudal leg; for a right leg also the left one) starts its
- * return stroke in this tick; the agent then waits one tick.
+ * return stroke in this tick; the agent then waits, at most r1_yield ticks in a row.
  * A neighbour held back as far as it can be (an addition): neighbour_must_lift says that one
  * lifts now, stance_left how long until it must; a return stroke hurries to land before then.
  */

@@ -33,7 +33,7 @@ def default_config(leg):
         "r1_ipsi": -0.060,          # 0.75 L back while the caudal leg swings
         "r1_rostral": -0.050,       # 0.625 L back while the rostral leg swings (an addition)
         "r1_contra": -0.030,        # 0.375 L back while the contralateral leg swings (an addition)
-        "r1_yield": 1,              # rule 1 one tick ahead (an addition): wait for a sender about to lift
+        "r1_yield": 3,              # rule 1 one tick ahead (an addition): ticks to wait for a sender about to lift
         "r2_ipsi": 1.500 if seg == 0 else 1.000,  # gain on the rectified band-pass output
         "r2_contra": 0.400,
         "bp_tau_low_ms": 40.0,
@@ -44,7 +44,7 @@ def default_config(leg):
         "r3_contra": 0.030,
         "r3_contra_start": 0.500,
         "r3_contra_v": 2.000,       # threshold falls by this per m/s
-        "r3_contra_min": -1.000,    # lower clip of the contralateral ramp, units of r3_contra
+        "r3_contra_min": -0.500,    # lower clip of the contralateral ramp, units of r3_contra
         "r3_width": 0.250,          # width of the NL ramp, stance fraction
         "r4_gain": 0.125,
         "r4_v": 0.500,             # gain grows by this per m/s (LC), s/m
@@ -109,7 +109,7 @@ class Agent:
         self.left_ground = 0
         self.after_block = False
         self.block_x = 0.0
-        self.yielded = False
+        self.yielded = 0
         self.steps = 0
 
     def _blocked(self, now, foot):
@@ -146,11 +146,11 @@ class Agent:
         # after a blocked return stroke, the next starts only once the foot has moved back
         pep_reached = ((not swing) and walk and foot[0] <= pep_x and
                        (not self.after_block or foot[0] <= self.block_x - BLOCKED_BACK))
-        # rule 1 one tick ahead: wait one tick, never two, for a sender about to lift
-        if pep_reached and self.coord.sender_lifting and not self.yielded:
-            pep_reached, self.yielded = False, True
+        # rule 1 one tick ahead: wait, at most r1_yield ticks in a row, for a sender about to lift
+        if pep_reached and self.coord.sender_lifting and self.yielded < cfg["coordination"]["r1_yield"]:
+            pep_reached, self.yielded = False, self.yielded + 1
         else:
-            self.yielded = False
+            self.yielded = 0
         # a foot lowered to the end of its search without ground ends the return stroke
         ground_missed = (self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
