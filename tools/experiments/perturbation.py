@@ -178,6 +178,7 @@ def main() -> int:
 
 def _figure(results: dict, ex: dict, seeds: list, path: Path) -> None:
     plt = common.pyplot()
+    from matplotlib.ticker import MaxNLocator
 
     speeds = ex["speeds"]
     fig, axes = plt.subplots(1, len(speeds), figsize=(5.0 * len(speeds), 3.6), sharey=True)
@@ -191,7 +192,9 @@ def _figure(results: dict, ex: dict, seeds: list, path: Path) -> None:
                   + (seeds.index(r["start_seed"]) - (len(seeds) - 1) / 2) * 0.05 for r in sel]
             ys = [r["recovery_steps"] if r["recovery_steps"] is not None else 13 for r in sel]
             ax.scatter(xs, ys, s=22, label=f"held {hold} s", alpha=0.85)
-        ax.axhline(GOAL_STEPS + 0.5, color="#c0392b", ls="--", lw=1, label=f"{GOAL_STEPS} steps")
+        ax.axhline(GOAL_STEPS + 0.5, color="#c0392b", ls="--", lw=1, label=f"goal: within {GOAL_STEPS} steps")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # steps are whole numbers
+        ax.set_ylim(0.5, max(GOAL_STEPS + 1.5, ax.get_ylim()[1] + 0.25))
         ax.set_xticks(range(len(ex["legs"])), ex["legs"])
         ax.set_title(f"{v:.2f} m/s")
         ax.set_xlabel("held leg (hold durations and start seeds side by side)")

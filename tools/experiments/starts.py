@@ -5,11 +5,13 @@ Seeded random starts (every foot uniform between PEP + 5 mm and AEP - 5 mm) and 
 start of Fig 7b at several speeds. A start succeeds when the walk is regular within 5 steps
 (recovery.py: no neighbouring legs swing together from then on; steps_to_regular <= 5)
 without a fall. Writes results.json, table.md, starts.png (steps to regular per speed) and,
-for the worst start of each speed, its run directory with gait.png under worst-<speed>/.
+for the first failing start of each speed (if any), its run directory with gait.png under
+worst-<speed>/.
 """
 from __future__ import annotations
 
 import copy
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -67,12 +69,13 @@ def main() -> int:
                            common.fmt(d["steps_to_regular"]["max"], "{:.0f}"),
                            ", ".join(str(f["seed"]) for f in d["failing"][:8]) or "-",
                            "-" if sx is None else f"{sx.get('steps_to_regular')} ({'ok' if success(sx) else 'FAIL'})"])
-    # the worst start of each speed, run again with its pictures, so that it can be looked at
+    # the first failing start of each speed, run again with its pictures, so that it can be looked at
     from walknet_sim import scenario
     from walknet_sim.simulation import run_scenario
 
     for v in speeds:
         fails = results["speeds"][str(v)]["failing"]
+        shutil.rmtree(args.out / f"worst-{v:.2f}", ignore_errors=True)  # none from an earlier run
         if fails:
             data = copy.deepcopy(spec["base"])
             data.update(speed_mps=v, start={"mode": "random", "seed": fails[0]["seed"]})
