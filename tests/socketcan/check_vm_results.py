@@ -117,13 +117,29 @@ def require_vm_kept_time(walk, db):
                     f"not {want:.2f} s (see docs/socketcan.md, timing under emulation)")
 
 
+def kernel_said(walk) -> str:
+    """What the guest kernel and the sender said about a lost frame, for a failure message."""
+    return f"(kernel backlog over the legs' run: {walk['softnet']})"
+
+
 def test_every_leg_state_of_every_tick(frames, db, walk):
     for leg in LEGS:
         fid = protocol.leg_state_id(leg)
         mine = [m for m in frames if m.arbitration_id == fid]
-        assert len(mine) == walk["ticks"], f"{leg}: {len(mine)} LEG_STATE frames for {walk['ticks']} ticks"
+        sender = walk["nodes"][leg]["stdout"]
+        assert len(mine) == walk["ticks"], \
+            f"{leg}: {len(mine)} LEG_STATE frames for {walk['ticks']} ticks {kernel_said(walk)}; {sender}"
         alive = [db.decode_message(fid, m.data)["ALIVE"] for m in mine]
-        assert all((b - a) % 16 == 1 for a, b in zip(alive, alive[1:])), f"{leg}: a LEG_STATE was lost"
+        assert all((b - a) % 16 == 1 for a, b in zip(alive, alive[1:])), \
+            f"{leg}: a LEG_STATE was lost {kernel_said(walk)}; {sender}"
+
+
+def test_the_kernel_dropped_no_frame(walk):
+    """The guest's receive backlog has room for every frame of the check (init: 100,000; one
+    check sends about 2200), so a slow VM delivers frames late but never drops them: a frame
+    lost here would be the kernel's, and the checks above would blame the protocol."""
+    assert walk["softnet"]["dropped"] == 0, walk["softnet"]
+    assert walk["softnet"]["processed"] > 0, walk["softnet"]  # the counters were read at all
 
 
 def test_leg_state_at_its_cycle_time(frames, db, walk):

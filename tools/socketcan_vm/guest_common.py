@@ -33,7 +33,18 @@ def receivers(iface: str = IFACE, table: str = "rcvlist_all") -> int:
     return n
 
 
-def wait_receivers(count: int, timeout_s: float = 120.0, iface: str = IFACE) -> float:
+def softnet() -> dict:
+    """The kernel's receive backlog counters summed over the CPUs (/proc/net/softnet_stat, one
+    line of hex words per CPU: processed, dropped (backlog full), time_squeeze (the softirq ran
+    out of budget with frames left))."""
+    rows = [[int(x, 16) for x in line.split()] for line in Path("/proc/net/softnet_stat").read_text().splitlines()]
+    return {"processed": sum(r[0] for r in rows), "dropped": sum(r[1] for r in rows),
+            "time_squeeze": sum(r[2] for r in rows)}
+
+
+def wait_receivers(count: int, timeout_s: float = 240.0, iface: str = IFACE) -> float:
+    # 240 s: with four busy processes on the host's two cores the sniffer's imports under
+    # emulation took more than 120 s (measured); the VM's own limit is 420 s.
     t0 = time.monotonic()
     while receivers(iface) < count:
         if time.monotonic() - t0 > timeout_s:

@@ -6,7 +6,7 @@ body node on vcan0, logged by candump -L and decoded live by walknet-sim sniff.
 The body node here sends BODY_COMMAND (walk, speed) at its DBC cycle time (20 ms) from
 time.monotonic(), as a body computer would; the legs run their own 10 ms clocks. Writes
 RESULTS/candump.log, sniff.txt, sniff.err and walk.json (what was run, the nodes' counter
-lines). The assertions are made on the host (tests/socketcan/check_vm_results.py).
+lines, the kernel's receive backlog counters over the legs' run). The assertions are made on the host (tests/socketcan/check_vm_results.py).
 """
 from __future__ import annotations
 
@@ -45,6 +45,7 @@ def main() -> int:
     # the live decoder now at the lowest priority: it must not take the legs' CPU (the kernel
     # buffers what it has not read yet)
     os.setpriority(os.PRIO_PROCESS, sniff.pid, 19)
+    net0 = g.softnet()
     t_legs = time.monotonic()
     legs = {leg: g.leg_node(leg, args.ticks) for leg in LEGS}
     period = body.cmd_msg.cycle_time / 1000.0
@@ -71,10 +72,12 @@ def main() -> int:
     candump.send_signal(signal.SIGINT)
     candump.wait(10)
     body.bus.shutdown()
+    net1 = g.softnet()
     g.write("walk.json", {"speed_mps": args.speed, "ticks": args.ticks, "body_commands_sent": sent,
                           "nodes": nodes, "candump_rc": candump.returncode, "sniff_rc": sniff_rc,
                           "listeners_up_s": round(listeners_s, 3), "legs_run_s": round(t_end - t_legs, 3),
-                          "check_s": round(time.monotonic() - t_start, 3)})
+                          "check_s": round(time.monotonic() - t_start, 3),
+                          "softnet": {k: net1[k] - net0[k] for k in net0}})
     print(f"walk check: {sent} body commands, legs ran {t_end - t_legs:.2f} s")
     return 0
 
