@@ -56,7 +56,9 @@ def main() -> int:
             r.plant.close()
             targets = analysis.as_series(Path(tmp) / "full").q_target
             r2 = Run(sc, Path(tmp) / "physics")
-            r2.net.close()
+            r2.net.close()  # the replay needs the plant only
+            if r2.faults is not None:
+                r2.faults.close()
             phys.append(physics_only(r2, targets))
             r2.plant.close()
     result = {
