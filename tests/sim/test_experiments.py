@@ -185,6 +185,17 @@ def test_ground_seeds_are_different_starts_of_the_same_obstacle(tmp_path):
     assert rows[0]["body_distance_m"] != rows[1]["body_distance_m"]
 
 
+def test_ground_limits_every_seed_and_half_the_seeds_stop_at_the_first_height_below_their_share():
+    """A limit holds at a height only if it held at every lower one: a lucky pass above a
+    failure does not raise it, and half the seeds is a share, not a count."""
+    per_h = [{"height_m": h, "runs": n, "passed": k} for h, n, k in
+             [(0.01, 4, 4), (0.02, 4, 3), (0.03, 4, 4), (0.04, 4, 2), (0.05, 4, 1), (0.06, 4, 4), (0.07, 3, 1)]]
+    assert ground._largest_held(per_h, 1.0) == 0.01
+    assert ground._largest_held(per_h, 0.5) == 0.04
+    assert ground._largest_held([{"height_m": 0.01, "runs": 4, "passed": 1}], 0.5) is None
+    assert ground._largest_held([{"height_m": 0.01, "runs": 0, "passed": 0}], 0.5) is None
+
+
 def test_param_map_without_contralateral_rules_2_and_3_the_tripod_weakens(tmp_path):
     """Experiment 6's map with the contralateral rule 1 (an addition to the paper) switched
     off, so that the paper's contralateral influences 2 and 3 are all that couples the sides."""

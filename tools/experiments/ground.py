@@ -9,7 +9,9 @@ succeeds when the robot does not fall (plant.py's definition, docs/simulator.md)
 gets past the feature (body distance > the feature's far end + the body length). Reported:
 the largest height crossed by every seed at it and at every height below (as a fraction of
 the leg length, the three segments, and of the stance height), the first height that some
-seed fails, the largest height that some seed crosses, the share of seeds per height
+seed fails, the largest height crossed by at least half the seeds at it and at every height
+below (less sensitive to one unlucky start than "every seed"), the largest height that some
+seed crosses, the share of seeds per height
 (ground.png), and the longest return stroke with ground contact (a leg hanging). Writes
 results.json, table.md and ground.png.
 """
@@ -90,29 +92,38 @@ def main() -> int:
                           "hanging_swing_s": max((r.get("hanging_swing_s") or 0.0) for r in rs) if rs else None,
                           "body_distance_m": common.stats(r.get("body_distance_m") for r in rs)["mean"],
                           "touchdown_ground_max_m": max((r.get("touchdown_ground_max_m") or 0.0) for r in rs) if rs else None})
-        largest = None
-        for d in per_h:  # the largest height such that it and every lower one always passed
-            if d["runs"] and d["passed"] == d["runs"]:
-                largest = d["height_m"]
-            else:
-                break
+        largest = _largest_held(per_h, 1.0)
+        half = _largest_held(per_h, 0.5)
         first_fail = next((d["height_m"] for d in per_h if d["passed"] < d["runs"]), None)
         some = max((d["height_m"] for d in per_h if d["passed"]), default=None)
         results["kinds"][key] = {"heights": per_h, "largest_passed_m": largest, "first_failure_m": first_fail,
-                                 "largest_passed_by_some_seed_m": some}
+                                 "largest_passed_by_half_m": half, "largest_passed_by_some_seed_m": some}
         table_rows.append([key.replace("_m", "").replace("_", " "), common.fmt(largest, "{:.3f}"),
                            common.fmt(None if largest is None else largest / scale["leg_length_m"], "{:.2f}"),
                            common.fmt(None if largest is None else largest / scale["stance_height_m"], "{:.2f}"),
                            common.fmt(first_fail, "{:.3f}"),
-                           _seeds_at(per_h, first_fail), common.fmt(some, "{:.3f}"),
+                           _seeds_at(per_h, first_fail), common.fmt(half, "{:.3f}"), common.fmt(some, "{:.3f}"),
                            common.fmt(max((d["hanging_swing_s"] or 0) for d in per_h) if per_h else None, "{:.2f}")])
     _figure(results, args.out / "ground.png")
     table = common.md_table(["feature", "largest passed by every seed (m)", "/ leg length", "/ stance height",
-                             "first failure (m)", "seeds passed there", "largest passed by some seed (m)",
+                             "first failure (m)", "seeds passed there", "largest passed by half the seeds (m)",
+                             "largest passed by some seed (m)",
                              "longest hanging swing (s)"], table_rows)
     table += f"\n{len(ex['seeds'])} seeds per height (start stand and bumps), {len(rows)} runs.\n"
     common.write(args.out, NAME, results, table, t0)
     return 0
+
+
+def _largest_held(per_h: list, share: float):
+    """The largest height at which, and at every lower one, at least this share of the seeds
+    passed (None if the lowest already fails)."""
+    largest = None
+    for d in per_h:
+        if d["runs"] and d["passed"] >= share * d["runs"]:
+            largest = d["height_m"]
+        else:
+            break
+    return largest
 
 
 def _seeds_at(per_h: list, height) -> str:
@@ -130,12 +141,13 @@ def _figure(results: dict, path: Path) -> None:
         share = [x["passed"] / x["runs"] if x["runs"] else np.nan for x in d["heights"]]
         ax.plot(hs, share, marker="o", label=key.replace("_m", "").replace("_", " "))
     ax.axvline(results["scale"]["stance_height_m"] * 1000, color="#999999", ls=":", lw=1)
-    ax.text(results["scale"]["stance_height_m"] * 1000, 0.5, " stance height", color="#777777", fontsize=8)
+    ax.text(results["scale"]["stance_height_m"] * 1000, 0.02, " stance height", color="#777777", fontsize=8)
     ax.set_xlabel("height / amplitude (mm)")
     ax.set_ylabel("share of seeds passed (no fall, past it)")
     ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8)
-    ax.set_title("Ground: obstacles, steps, irregular ground at 0.12 m/s")
+    seeds = max((x["runs"] for d in results["kinds"].values() for x in d["heights"]), default=0)
+    ax.set_title(f"Ground: obstacles, steps, irregular ground at 0.12 m/s ({seeds} seeds per height)")
     common.save_figure(fig, path)
 
 
