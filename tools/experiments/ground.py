@@ -141,7 +141,7 @@ def _figure(results: dict, path: Path) -> None:
         share = [x["passed"] / x["runs"] if x["runs"] else np.nan for x in d["heights"]]
         ax.plot(hs, share, marker="o", label=key.replace("_m", "").replace("_", " "))
     ax.axvline(results["scale"]["stance_height_m"] * 1000, color="#999999", ls=":", lw=1)
-    ax.text(results["scale"]["stance_height_m"] * 1000, 0.02, " stance height", color="#777777", fontsize=8)
+    ax.text(results["scale"]["stance_height_m"] * 1000, 0.75, " stance height", color="#777777", fontsize=8)
     ax.set_xlabel("height / amplitude (mm)")
     ax.set_ylabel("share of seeds passed (no fall, past it)")
     ax.set_ylim(-0.05, 1.05)
