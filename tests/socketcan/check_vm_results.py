@@ -118,7 +118,8 @@ def require_vm_kept_time(walk, db):
 
 
 def kernel_said(walk) -> str:
-    """What the guest kernel and the sender said about a lost frame, for a failure message."""
+    """What the guest kernel said about lost frames, for a failure message (the callers add the
+    sender's own counter line: a failed write is a tx error there)."""
     return f"(kernel backlog over the legs' run: {walk['softnet']})"
 
 

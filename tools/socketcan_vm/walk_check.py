@@ -6,7 +6,8 @@ body node on vcan0, logged by candump -L and decoded live by walknet-sim sniff.
 The body node here sends BODY_COMMAND (walk, speed) at its DBC cycle time (20 ms) from
 time.monotonic(), as a body computer would; the legs run their own 10 ms clocks. Writes
 RESULTS/candump.log, sniff.txt, sniff.err and walk.json (what was run, the nodes' counter
-lines, the kernel's receive backlog counters over the legs' run). The assertions are made on the host (tests/socketcan/check_vm_results.py).
+lines, the kernel's receive backlog counters over the legs' run). The assertions are made on
+the host (tests/socketcan/check_vm_results.py).
 """
 from __future__ import annotations
 
