@@ -159,9 +159,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise scenario_mod.ScenarioError("--workers: at least 1")
     sweep = Sweep.load(args.sweep_file)
-    rows = run_sweep(sweep, args.out, workers=args.workers, engine=args.engine, scheduler=args.scheduler,
-                     keep_runs=args.keep_runs, retry_failed=args.retry_failed,
-                     progress=not args.no_progress)
+    try:
+        rows = run_sweep(sweep, args.out, workers=args.workers, engine=args.engine, scheduler=args.scheduler,
+                         keep_runs=args.keep_runs, retry_failed=args.retry_failed,
+                         progress=not args.no_progress)
+    except KeyboardInterrupt:  # run_sweep has written the table of what finished
+        print(f"walknet-sim sweep: interrupted; the finished runs are in {args.out}, "
+              "the same command runs the rest", file=sys.stderr)
+        return 130
     wanted = {rid for rid, _, _ in sweep.runs}
     return 1 if any(r.get("error") for r in rows if r["run_id"] in wanted) else 0
 

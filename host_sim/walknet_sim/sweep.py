@@ -44,6 +44,7 @@ import itertools
 import json
 import os
 import random
+import shutil
 import tempfile
 import time
 import traceback
@@ -208,6 +209,10 @@ def flatten_metrics(summary: dict, prefix: str = "") -> dict[str, float]:
     return out
 
 
+_RUN_TMP: Optional[str] = None
+"""The temporary directory of the run this process is in (a local worker removes it when stopped)."""
+
+
 def run_one(rid: str, settings: dict, data: dict, keep_dir: Optional[str] = None) -> dict[str, Any]:
     """Run one scenario (no pictures, no progress bar) and return its row. Never raises:
     a failure is a row with its error."""
@@ -223,8 +228,13 @@ def run_one(rid: str, settings: dict, data: dict, keep_dir: Optional[str] = None
             out = Path(keep_dir) / rid
             summary = run_scenario(sc, out, progress=False, pictures=False)
         else:
+            global _RUN_TMP
             with tempfile.TemporaryDirectory(prefix="walknet-sweep-") as tmp:
-                summary = run_scenario(sc, Path(tmp), progress=False, pictures=False)
+                _RUN_TMP = tmp
+                try:
+                    summary = run_scenario(sc, Path(tmp), progress=False, pictures=False)
+                finally:
+                    _RUN_TMP = None
         row.update(flatten_metrics(summary))
         row["error"] = summary.get("error")
     except Exception as e:  # noqa: BLE001  (a sweep reports a broken run, it does not die of it)
@@ -298,20 +308,61 @@ def read_rows(out_dir: Path) -> list[dict]:
 
 # -- engines ----------------------------------------------------------------------------------
 
+def _worker_signals() -> None:
+    """A local worker's signals: an interrupt is the parent's to handle (a Ctrl-C reaches the
+    whole process group, a `kill -INT` or a batch system's only the parent; either way the
+    parent stops the workers, so both end alike), and SIGTERM, how the parent stops them,
+    ends the process at once, removing the temporary directory of the run it was in. (An
+    exception would not do: the pool's worker loop catches everything a task raises and
+    takes the next task.)"""
+    import signal
+
+    def stop(*_):
+        if _RUN_TMP is not None:
+            shutil.rmtree(_RUN_TMP, ignore_errors=True)
+        os._exit(143)
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, stop)
+
+
+def _stop_workers(ex, timeout_s: float = 5.0) -> None:
+    """Stop a process pool's workers now, in the middle of their runs. The pool's own
+    shutdown waits for the runs to finish and, after an interrupt, can wait for ever (a
+    worker blocked reading its next task); the executor keeps its processes in `_processes`
+    (CPython 3.8-3.13), there is no public handle."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    for pr in procs:
+        if pr.is_alive():
+            pr.terminate()
+    deadline = time.monotonic() + timeout_s
+    for pr in procs:
+        pr.join(max(0.0, deadline - time.monotonic()))
+        if pr.is_alive():
+            pr.kill()
+            pr.join(1.0)
+
+
 def _local(todo, workers: int, keep_dir: Optional[str]) -> Iterable[dict]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # spawn: a worker starts clean (no Box2D world or open bus inherited from this process)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_worker_signals)
+    futures: dict = {}
+    try:
         futures = {ex.submit(run_one, rid, s, d, keep_dir): (rid, s) for rid, s, d in todo}
-        try:
-            for fut in as_completed(futures):
-                yield _result(fut, *futures[fut])
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+        for fut in as_completed(futures):
+            yield _result(fut, *futures[fut])
+    except BaseException:  # an interrupt, or the consumer closing this generator early
+        # Not cancelled first: the pool, broken by the stop, gives every pending future its
+        # error, and Python 3.11.2's pool raises InvalidStateError (in its own thread) for a
+        # cancelled one.
+        _stop_workers(ex)
+        raise
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _result(fut, rid: str, settings: dict) -> dict:
@@ -385,6 +436,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
             if bar is not None:
                 bar.update(1)
     finally:  # also on Ctrl-C or a failing engine: what finished is kept
+        results.close()  # an early end stops the engine's workers now, not when collected
         if bar is not None:
             bar.close()
         # The workers finish in the machine's order; the table is in the sweep's (rows of

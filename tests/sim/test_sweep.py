@@ -100,6 +100,55 @@ def test_an_interrupted_sweep_resumes_with_the_missing_runs_only(tmp_path: Path)
     assert again["wall_time_s"] == first["wall_time_s"]  # kept, not rerun
 
 
+@pytest.mark.parametrize("to_group", [False, True], ids=["parent-only", "process-group"])
+def test_an_interrupt_stops_the_sweep_at_once_keeps_its_table_and_the_same_command_resumes(tmp_path, to_group):
+    """SIGINT to the sweep's process alone (`kill -INT`, a batch system) or to its process
+    group (Ctrl-C): exit 130 at once, mid-run (a run here takes several seconds: the pool's own
+    shutdown would wait for it, or for ever), no worker left behind, no temporary run directory
+    left; the same command then runs what is missing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = tmp_path / "long.toml"
+    spec.write_text('[base]\nduration_s = 300.0\noutput = { video = false }\n'
+                    '[grid]\n"start.seed" = [1, 2, 3, 4]\n')
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "walknet_sim.cli", "sweep", str(spec), "--out", str(out), "--workers", "2",
+           "--no-progress"]
+    env = dict(os.environ, TMPDIR=str(tmp))
+    p = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    t0 = time.monotonic()
+    while not any(tmp.glob("walknet-sweep-*")):  # a run is under way in a worker
+        assert p.poll() is None and time.monotonic() - t0 < 120, p.communicate()
+        time.sleep(0.05)
+    time.sleep(0.3)
+    t = time.monotonic()
+    (os.killpg if to_group else os.kill)(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    stopped_s = time.monotonic() - t
+    assert p.returncode == 130, err
+    assert "interrupted" in err and "the same command runs the rest" in err, err
+    assert stopped_s < 3.0  # not the rest of a 300 s run (about 7 s on the 2-core build machine)
+    def session() -> list[str]:  # what still runs in the sweep's session
+        return subprocess.run(["pgrep", "-a", "-s", str(p.pid)], capture_output=True, text=True).stdout.splitlines()
+
+    while session() and time.monotonic() - t < 5.0:
+        time.sleep(0.05)
+    assert session() == []  # no worker left behind
+    assert list(tmp.glob("walknet-sweep-*")) == []
+    kept = read_rows(out) if (out / "results.parquet").exists() else []
+    assert len(kept) < 4
+    if to_group:  # once is enough: the table and resuming do not depend on who got the signal
+        rows = run_sweep(Sweep.load(spec), out, workers=2, progress=False)
+        assert sorted(r["start.seed"] for r in rows) == [1, 2, 3, 4] and not any(r.get("error") for r in rows)
+
+
 def test_the_table_is_in_the_sweeps_order_whatever_finishes_first(tmp_path: Path):
     """The long first run finishes after the short second one on two workers; the table (and
     what run_sweep returns) still lists them as the sweep does, so the same sweep gives the
