@@ -89,6 +89,21 @@ def test_rows_match_walknet_sim_run_resume_and_failures(tmp_path: Path):
     assert all(after[r["run_id"]] != before[r["run_id"]] for r in bad)
 
 
+def test_pandas_reads_both_tables_as_the_docs_show(tmp_path: Path):
+    """docs/sweeps.md's example: pandas reads results.parquet (and results.csv) with a column
+    per swept key under its dotted name and the numeric metrics as numbers."""
+    import pandas as pd  # pinned in requirements.txt: the table is for it
+    sw = Sweep({"base": SHORT, "grid": {"speed_mps": [0.1, 0.2], "start.seed": [1, 2]}})
+    run_sweep(sw, tmp_path, workers=2, progress=False)
+    df = pd.read_parquet(tmp_path / "results.parquet")
+    assert len(df) == 4 and {"speed_mps", "start.seed", "falls", "tripod_coordination_strength"} <= set(df.columns)
+    by_speed = df.groupby("speed_mps")["mean_body_speed_mps"].mean()
+    assert list(by_speed.index) == [0.1, 0.2] and by_speed[0.2] > by_speed[0.1]
+    csv_df = pd.read_csv(tmp_path / "results.csv", dtype={"run_id": str})  # 16 hex digits
+    assert list(csv_df["run_id"]) == list(df["run_id"])
+    assert csv_df["mean_body_speed_mps"].to_numpy() == pytest.approx(df["mean_body_speed_mps"].to_numpy())
+
+
 def test_an_interrupted_sweep_resumes_with_the_missing_runs_only(tmp_path: Path):
     part = Sweep({"base": SHORT, "grid": {"speed_mps": [0.1]}})
     full = Sweep({"base": SHORT, "grid": {"speed_mps": [0.1, 0.15]}})
