@@ -24,16 +24,35 @@ NAME = "gait_speed"
 CLASSES = ("tripod", "tetrapod", "wave", "all_down", "other")
 MEASURES = ("mean_period_s", "mean_swing_duration_s", "mean_stance_duration_s", "mean_duty_factor",
             "tripod_coordination_strength", "mean_body_speed_mps")
-PHASES = ("phase_contralateral.R1/L1.phase", "phase_contralateral.R2/L2.phase",
-          "phase_contralateral.R3/L3.phase", "phase_ipsilateral.L1/L2.phase", "phase_ipsilateral.L2/L3.phase")
+CONTRA = ("R1/L1", "R2/L2", "R3/L3")
+IPSI = ("L1/L2", "L2/L3", "R1/R2", "R2/R3")
+PHASES = tuple(f"phase_contralateral.{k}.phase" for k in CONTRA) + tuple(f"phase_ipsilateral.{k}.phase" for k in IPSI)
 
 
 def circ_stats(values) -> dict:
+    """Circular mean of phases (cycles) over the starts, the resultant length R and the
+    circular standard deviation sqrt(-2 ln R) in cycles (0 when every start gives the same)."""
     a = common.finite(values)
     if a.size == 0:
-        return {"mean": None, "R": None, "n": 0}
+        return {"mean": None, "R": None, "sd": None, "n": 0}
     z = np.mean(np.exp(2j * np.pi * a))
-    return {"mean": float(np.angle(z) / (2 * np.pi) % 1.0), "R": float(abs(z)), "n": int(a.size)}
+    r = min(1.0, float(abs(z)))
+    sd = float(np.sqrt(-2.0 * np.log(r)) / (2 * np.pi)) if r > 0 else None
+    return {"mean": float(np.angle(z) / (2 * np.pi) % 1.0), "R": r, "sd": sd, "n": int(a.size)}
+
+
+def _pm(s: dict, spec: str = "{:.3f}", scale: float = 1.0) -> str:
+    """mean ± sd of a stats() dict."""
+    if s["mean"] is None:
+        return "-"
+    return f"{spec.format(scale * s['mean'])} ± {spec.format(scale * (s['sd'] or 0.0))}"
+
+
+def _phases(ph: dict, keys) -> str:
+    """The pairs' mean phases and the largest spread over the starts among them."""
+    sds = [ph[k]["sd"] for k in keys if ph[k]["sd"] is not None]
+    means = " ".join(common.fmt(ph[k]["mean"], "{:.2f}") for k in keys)
+    return f"{means} (sd <= {max(sds):.2f})" if sds else means
 
 
 def main() -> int:
@@ -55,17 +74,19 @@ def main() -> int:
         ph = d["phases"]
         table_rows.append([
             f"{v:.2f}", d["runs"], d["falls"],
-            *(f"{common.fmt(d[m]['mean'])} ± {common.fmt(d[m]['sd'])}" for m in
-              ("mean_period_s", "mean_swing_duration_s", "mean_stance_duration_s")),
-            f"{common.fmt(d['mean_duty_factor']['mean'], '{:.2f}')}",
-            *(f"{100 * (g[c]['mean'] or 0):.0f} %" for c in ("wave", "tetrapod", "tripod", "other")),
-            common.fmt(d["tripod_coordination_strength"]["mean"], "{:.2f}"),
-            " ".join(common.fmt(ph[k]["mean"], "{:.2f}") for k in ("R1/L1", "R2/L2", "R3/L3")),
-            " ".join(common.fmt(ph[k]["mean"], "{:.2f}") for k in ("L1/L2", "L2/L3"))])
+            *(_pm(d[m]) for m in ("mean_period_s", "mean_swing_duration_s", "mean_stance_duration_s")),
+            _pm(d["mean_duty_factor"], "{:.2f}"),
+            *(_pm(g[c], "{:.0f}", 100.0) + " %" if g[c]["mean"] is not None else "-"
+              for c in ("all_down", "wave", "tetrapod", "tripod", "other")),
+            _pm(d["tripod_coordination_strength"], "{:.2f}"),
+            _phases(ph, CONTRA), _phases(ph, IPSI)])
     _figure(results, speeds, args.out / "gait_speed.png")
     table = common.md_table(["v m/s", "runs", "falls", "period s", "swing s", "stance s", "duty",
-                             "wave", "tetrapod", "tripod", "other", "tripod strength",
-                             "contra phase R1/L1 R2/L2 R3/L3", "ipsi phase L1/L2 L2/L3"], table_rows)
+                             "all down", "wave", "tetrapod", "tripod", "other", "tripod strength",
+                             "contra phase R1/L1 R2/L2 R3/L3", "ipsi phase L1/L2 L2/L3 R1/R2 R2/R3"], table_rows)
+    table += (f"\nMean ± sd over {max(d['runs'] for d in results['speeds'].values())} random starts per speed; "
+              "phases: circular means over the starts, sd the largest circular standard deviation "
+              "among the pairs (cycles).\n")
     common.write(args.out, NAME, results, table, t0)
     return 0
 
@@ -79,7 +100,7 @@ def _figure(results: dict, speeds: list[float], path: Path) -> None:
     def series(m, key="mean"):
         return np.array([np.nan if S[str(s)][m][key] is None else S[str(s)][m][key] for s in speeds])
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     ax = axes[0]
     for m, label, c in (("mean_period_s", "step period", "#333333"), ("mean_stance_duration_s", "stance", "#2c7fb8"),
                         ("mean_swing_duration_s", "swing", "#d95f0e")):
@@ -102,15 +123,25 @@ def _figure(results: dict, speeds: list[float], path: Path) -> None:
     ax.set_title("Gait class of each tick: wave -> tetrapod -> tripod")
     ax.legend(fontsize=8, loc="lower left")
     ax = axes[2]
-    ax.plot(v, series("mean_duty_factor"), marker="o", label="duty factor", color="#333333")
-    ax.plot(v, series("tripod_coordination_strength"), marker="s", label="tripod coordination strength", color="#2ca02c")
-    contra = np.array([S[str(s)]["phases"]["R2/L2"]["mean"] or np.nan for s in speeds])
-    ax.plot(v, contra, marker="^", label="contralateral phase R2/L2", color="#2c7fb8")
-    ax.axhline(0.5, color="#999999", lw=0.8, ls=":")
+    ax.errorbar(v, series("mean_duty_factor"), yerr=series("mean_duty_factor", "sd"), marker="o", ms=4,
+                capsize=3, label="duty factor", color="#333333")
+    ax.errorbar(v, series("tripod_coordination_strength"), yerr=series("tripod_coordination_strength", "sd"),
+                marker="s", ms=4, capsize=3, label="tripod coordination strength", color="#2ca02c")
+
+    def phase(k, key="mean"):
+        return np.array([np.nan if S[str(s)]["phases"][k][key] is None else S[str(s)]["phases"][k][key]
+                         for s in speeds])
+
+    ax.errorbar(v, phase("R2/L2"), yerr=phase("R2/L2", "sd"), marker="^", ms=4, capsize=3,
+                label="contralateral phase R2/L2", color="#2c7fb8")
+    ax.errorbar(v, phase("L2/L3"), yerr=phase("L2/L3", "sd"), marker="v", ms=4, capsize=3,
+                label="ipsilateral phase L2/L3 (1/6 wave, 1/3 tetrapod, 1/2 tripod)", color="#8e6bbf")
+    for y in (1 / 6, 1 / 3, 0.5):
+        ax.axhline(y, color="#999999", lw=0.8, ls=":")
     ax.set_ylim(0, 1.05)
     ax.set_xlabel("speed command v (m/s)")
-    ax.set_title("Duty factor falls, tripod strength rises")
-    ax.legend(fontsize=8)
+    ax.set_title("Duty falls; tripod strength, ipsilateral phase rise")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
     fig.suptitle("The gait against speed (mean ± sd over random starts; gait measures after 6 s)")
     common.save_figure(fig, path)
 
