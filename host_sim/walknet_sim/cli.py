@@ -124,8 +124,11 @@ def format_summary(s: dict) -> str:
     g = s.get("gait_fractions") or {}
     lines = [
         f"simulated {s['sim_time_s']:.1f} s in {s['wall_time_s']:.1f} s "
-        f"({_f(s.get('real_time_factor'), '{:.1f}')}x real time); terrain {s.get('terrain')}, "
-        f"start {s.get('start')}",
+        f"({_f(s.get('real_time_factor'), '{:.1f}')}x real time); terrain {s.get('terrain')}"
+        # what the feet met (an irregular track's amplitude is its highest point anywhere)
+        + (f" (the feet met ground up to {s['touchdown_ground_max_m']:.3f} m)"
+           if s.get("terrain") != "flat" and s.get("touchdown_ground_max_m") is not None else "")
+        + f", start {s.get('start')}",
         f"speed command {s['speed_command_mps']:.3f} m/s (supported {s['speed_range_mps'][0]:.2f}"
         f"..{s['speed_range_mps'][1]:.2f}), mean body speed {_f(s.get('mean_body_speed_mps'))} m/s, "
         f"distance {_f(s.get('body_distance_m'))} m",

@@ -159,3 +159,17 @@ def test_the_shipped_scenarios_run(tmp_path):
         assert s["body_distance_m"] > 0.8 * sc.speed_mps * sc.duration_s, f
         for pic in ("gait.png", "positions.png", "frames.png", "walk.gif"):
             assert (tmp_path / f.stem / pic).stat().st_size > 1000, (f, pic)
+
+
+def test_the_run_says_what_ground_the_feet_met(tmp_path):
+    """An irregular track's amplitude is its highest point anywhere; the printout says what
+    the feet met, the number summary.json holds, and says nothing of it on flat ground."""
+    out = tmp_path / "irr"
+    p = _cli("run", "--terrain", "irregular", "--duration", "3", "--no-pictures", "--no-progress",
+             "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    met = json.loads((out / "summary.json").read_text())["touchdown_ground_max_m"]
+    assert 0.0 < met < 0.01  # the default amplitude, 0.01 m, is the track's highest point
+    assert f"terrain irregular (the feet met ground up to {met:.3f} m)" in p.stdout
+    flat = cli.format_summary(dict(json.loads((out / "summary.json").read_text()), terrain="flat"))
+    assert "the feet met" not in flat and "terrain flat, start" in flat

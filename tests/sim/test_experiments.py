@@ -3,6 +3,7 @@ sweep through the same sweep engine and the same helpers as the experiment scrip
 (tools/experiments/). Experiment 1 has tests/sim/test_experiment_oscillators.py."""
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -143,7 +144,8 @@ def test_random_starts_become_regular_within_five_steps(tmp_path):
     rows = _rows({"base": {"duration_s": 12.0, "speed_mps": 0.25, "output": QUIET},
                   "grid": {"start.seed": list(range(101, 111))}}, tmp_path)
     ok = [r for r in rows if starts.success(r)]
-    assert len(ok) >= 9, [(r["start.seed"], r["steps_to_regular"], r["falls"]) for r in rows]
+    # the issue's goal, 95 %, of these 10: all of them
+    assert len(ok) >= math.ceil(0.95 * len(rows)), [(r["start.seed"], r["steps_to_regular"], r["falls"]) for r in rows]
 
 
 def test_a_start_that_ties_the_contralateral_pairs_is_parted_by_rule1_one_tick_ahead(tmp_path):
@@ -172,6 +174,18 @@ def test_ground_a_low_obstacle_is_crossed_and_one_above_the_hips_is_not(tmp_path
     assert ground.passed(*out[0.03])
     assert not ground.passed(*out[0.15])  # higher than the hips: it cannot get past
     assert (out[0.03][0]["hanging_swing_s"] or 0.0) < 0.5
+
+
+def test_beside_an_obstacle_under_one_side_no_leg_hangs(tmp_path):
+    """The issue's case: an obstacle under the left legs only, where a return stroke whose foot
+    cannot leave the ground used to go on for seconds. It now gives up after 300 ms once the
+    foot has moved (docs/firmware.md), so no return stroke keeps its ground contact for half
+    a second, and the robot gets past."""
+    terrain = {"kind": "obstacle", "height_m": 0.04, "side": "left", "seed": 4}
+    rows = _rows({"base": {"duration_s": 15.0, "speed_mps": 0.12, "output": QUIET, "start": {"seed": 4},
+                           "terrain": terrain}, "grid": {"speed_mps": [0.12]}}, tmp_path)
+    assert ground.passed(rows[0], terrain), rows[0]
+    assert 0.0 < rows[0]["hanging_swing_s"] < 0.5, rows[0]["hanging_swing_s"]
 
 
 def test_ground_seeds_are_different_starts_of_the_same_obstacle(tmp_path):

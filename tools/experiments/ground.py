@@ -12,7 +12,9 @@ the leg length, the three segments, and of the stance height), the first height 
 seed fails, the largest height crossed by at least half the seeds at it and at every height
 below (less sensitive to one unlucky start than "every seed"), the largest height that some
 seed crosses, the share of seeds per height
-(ground.png), and the longest return stroke with ground contact (a leg hanging). Writes
+(ground.png), the highest ground a foot touched down on at the every-seed limit (what the
+feet met: an irregular track's amplitude is its highest point anywhere), and the longest
+return stroke with ground contact (a leg hanging). Writes
 results.json, table.md and ground.png.
 """
 from __future__ import annotations
@@ -101,12 +103,14 @@ def main() -> int:
         table_rows.append([key.replace("_m", "").replace("_", " "), common.fmt(largest, "{:.3f}"),
                            common.fmt(None if largest is None else largest / scale["leg_length_m"], "{:.2f}"),
                            common.fmt(None if largest is None else largest / scale["stance_height_m"], "{:.2f}"),
+                           common.fmt(next((d["touchdown_ground_max_m"] for d in per_h if d["height_m"] == largest),
+                                           None), "{:.3f}"),
                            common.fmt(first_fail, "{:.3f}"),
                            _seeds_at(per_h, first_fail), common.fmt(half, "{:.3f}"), common.fmt(some, "{:.3f}"),
                            common.fmt(max((d["hanging_swing_s"] or 0) for d in per_h) if per_h else None, "{:.2f}")])
     _figure(results, args.out / "ground.png")
     table = common.md_table(["feature", "largest passed by every seed (m)", "/ leg length", "/ stance height",
-                             "first failure (m)", "seeds passed there", "largest passed by half the seeds (m)",
+                             "the feet met there (m)", "first failure (m)", "seeds passed there", "largest passed by half the seeds (m)",
                              "largest passed by some seed (m)",
                              "longest hanging swing (s)"], table_rows)
     table += f"\n{len(ex['seeds'])} seeds per height (start stand and bumps), {len(rows)} runs.\n"

@@ -41,7 +41,14 @@ def _map(rows: list[dict], xs, ys, r1: float) -> dict:
             cells.append({"r1_contra": r1, "r2_contra": x, "r3_contra": y, "runs": len(rs),
                           "tripod_coordination_strength": tcs[i, j], "regular_within_5": regular[i, j],
                           "falls": int(falls[i, j])})
-    return {"r1_contra": r1, "tcs": tcs, "regular": regular, "falls": falls, "cells": cells}
+    runs = sum(1 for r in rows if abs(r[R1] - r1) < 1e-9)
+    return {"r1_contra": r1, "tcs": tcs, "regular": regular, "falls": falls, "cells": cells, "runs": runs}
+
+
+def _falls(m: dict) -> str:
+    """The map's falls in words (a cell with a fall is marked in the figure and the table)."""
+    n = int(m["falls"].sum())
+    return f"falls in {n} of {m['runs']} runs" if n else f"no fall in its {m['runs']} runs"
 
 
 def _label(r1: float) -> str:
@@ -71,7 +78,7 @@ def main() -> int:
         text += common.md_table(["r3_contra \\ r2_contra", *(f"{x:g}" for x in xs)],
                                 [[f"{y:g}", *(f"{tcs[i, j]:.2f}" + (f" ({int(falls[i, j])} falls)" if falls[i, j] else "")
                                               for j in range(len(xs)))] for i, y in enumerate(ys)])
-        text += "\n"
+        text += f"\n{_falls(m).capitalize()}.\n\n"
     common.write(args.out, NAME, results, text.rstrip("\n") + "\n", t0)
     return 0
 
@@ -99,7 +106,7 @@ def _figure(xs, ys, maps, default, path: Path) -> None:
             di = next((i for i, y in enumerate(ys) if abs(y - default[1]) < 1e-4), None)
             if dj is not None and di is not None and abs(m["r1_contra"] - default[2]) < 1e-4:
                 ax.add_patch(plt.Rectangle((dj - 0.5, di - 0.5), 1, 1, fill=False, ec="red", lw=2))
-            ax.set_title(f"{title}\n{_label(m['r1_contra'])}", fontsize=9)
+            ax.set_title(f"{title}\n{_label(m['r1_contra'])}; {_falls(m)}", fontsize=9)
             fig.colorbar(im, ax=ax)
     fig.suptitle("Where contralateral coordination holds at 0.25 m/s (red: the defaults)")
     common.save_figure(fig, path)
