@@ -266,6 +266,12 @@ def _arrow_type(values: list):
     return pa.string()
 
 
+def _cell(v: Any) -> Any:
+    """A table cell: a swept whole table or array (`terrain = [...]`) as JSON, which any
+    reader parses back, not Python's repr; everything else as it is."""
+    return json.dumps(v, sort_keys=True) if isinstance(v, (dict, list, tuple)) else v
+
+
 def write_tables(out_dir: Path, rows: list[dict], keys: list[str]) -> None:
     """results.parquet and results.csv, each written to a temporary name and renamed, so a
     crash never leaves half a table."""
@@ -275,7 +281,7 @@ def write_tables(out_dir: Path, rows: list[dict], keys: list[str]) -> None:
     cols = _columns(rows, keys)
     arrays = {}
     for c in cols:
-        values = [r.get(c) for r in rows]
+        values = [_cell(r.get(c)) for r in rows]
         t = _arrow_type(values)
         if t == pa.string():
             values = [None if v is None else str(v) for v in values]
@@ -289,7 +295,7 @@ def write_tables(out_dir: Path, rows: list[dict], keys: list[str]) -> None:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({c: ("" if r.get(c) is None else r.get(c)) for c in cols})
+            w.writerow({c: ("" if r.get(c) is None else _cell(r.get(c))) for c in cols})
     os.replace(tmp, out_dir / RESULTS_CSV)
 
 
@@ -413,7 +419,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
     todo = [(rid, s, d) for rid, s, d in sweep.runs if rid not in done]
     (out_dir / "sweep.json").write_text(json.dumps(
         {"base": sweep.base, "keys": sweep.keys, "runs": len(sweep.runs), "engine": engine,
-         "workers": workers}, indent=2, sort_keys=True) + "\n")
+         # a running cluster has the workers it has: --workers does not size it
+         "workers": None if scheduler else workers, "scheduler": scheduler}, indent=2, sort_keys=True) + "\n")
     keep_dir = str((out_dir / "runs").resolve()) if keep_runs else None
     bar = None
     if progress and todo:
@@ -449,8 +456,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
     mine = [r for r in rows if r["run_id"] in order]
     failed = sum(1 for r in mine if r.get("error"))
     sim = sum(r.get("sim_time_s") or 0.0 for r in mine if r["run_id"] in {t[0] for t in todo})
-    rate = (f"{sim / wall:.1f} simulated s per wall s on {workers} worker(s) ({engine})"
-            if todo and wall > 0 else "nothing to run")
+    where = f"the Dask cluster at {scheduler}" if scheduler else f"{workers} worker(s) ({engine})"
+    rate = f"{sim / wall:.1f} simulated s per wall s on {where}" if todo and wall > 0 else "nothing to run"
     print(f"walknet-sim sweep: {len(todo)} run(s) now, {len(sweep.runs) - len(todo)} already in the table, "
           f"{failed} failed; {wall:.1f} s wall, {rate}")
     print(f"results: {out_dir / RESULTS_PARQUET}, {out_dir / RESULTS_CSV}")

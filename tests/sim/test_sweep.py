@@ -104,6 +104,18 @@ def test_pandas_reads_both_tables_as_the_docs_show(tmp_path: Path):
     assert csv_df["mean_body_speed_mps"].to_numpy() == pytest.approx(df["mean_body_speed_mps"].to_numpy())
 
 
+def test_a_swept_table_is_a_json_cell_in_both_tables(tmp_path: Path):
+    """`terrain = [{...}, ...]` in [grid]: each row's terrain column is JSON that parses back
+    to the table the run had, in results.parquet and results.csv alike."""
+    import json
+
+    terrains = [{"kind": "step", "height_m": 0.02}, {"kind": "obstacle", "height_m": 0.03, "side": "left"}]
+    run_sweep(Sweep({"base": SHORT, "grid": {"terrain": terrains}}), tmp_path, workers=1, progress=False)
+    assert [json.loads(r["terrain"]) for r in read_rows(tmp_path)] == terrains
+    with open(tmp_path / "results.csv", newline="") as f:
+        assert [json.loads(r["terrain"]) for r in csv.DictReader(f)] == terrains
+
+
 def test_an_interrupted_sweep_resumes_with_the_missing_runs_only(tmp_path: Path):
     part = Sweep({"base": SHORT, "grid": {"speed_mps": [0.1]}})
     full = Sweep({"base": SHORT, "grid": {"speed_mps": [0.1, 0.15]}})
