@@ -162,8 +162,16 @@ def test_an_interrupt_stops_the_sweep_at_once_keeps_its_table_and_the_same_comma
     assert p.returncode == 130, err
     assert "interrupted" in err and "the same command runs the rest" in err, err
     assert stopped_s < 3.0  # not the rest of a 300 s run (about 7 s on the 2-core build machine)
-    def session() -> list[str]:  # what still runs in the sweep's session
-        return subprocess.run(["pgrep", "-a", "-s", str(p.pid)], capture_output=True, text=True).stdout.splitlines()
+    def session() -> list[str]:  # what still runs in the sweep's session (/proc/PID/stat field 6)
+        left = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:  # ended meanwhile
+                continue
+            if int(fields[3]) == p.pid and fields[0] != "Z":
+                left.append(stat.parent.name)
+        return left
 
     while session() and time.monotonic() - t < 5.0:
         time.sleep(0.05)
