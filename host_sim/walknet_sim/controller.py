@@ -161,6 +161,46 @@ def _set(cfg, dotted: str, raw: Any) -> None:
     setattr(obj, last, raw)
 
 
+def _get(cfg, dotted: str) -> Any:
+    obj = cfg
+    for p in dotted.split("."):
+        obj = getattr(obj, p)
+    return obj
+
+
+def legal_bound(fw: Firmware, cfg, leg: str, name: str) -> Optional[str]:
+    """The legal value nearest the one that cfg holds for `name`, which wn_config_check
+    refuses, found by asking wn_config_check itself (bisection between the leg's default and
+    the refused value; a range is an interval), so that the ranges stay written once, in
+    firmware/core/config.c. None if the default is refused too (a constraint between fields,
+    such as the PEP behind the AEP, which no value of this field alone can meet)."""
+    ctype = fields()[name]
+    if ctype.kind == "enum":
+        return None
+    raw = _get(cfg[0], name)
+    default = _get(fw.config_struct(leg)[0], name)
+
+    def refused(v: int) -> bool:
+        _set(cfg[0], name, v)
+        bad = fw.lib.wn_config_check(cfg)
+        return bad != fw.ffi.NULL and fw.ffi.string(bad).decode() == name
+
+    try:
+        if refused(default):
+            return None
+        ok, no = default, raw
+        while abs(no - ok) > 1:
+            mid = (ok + no) // 2
+            if refused(mid):
+                no = mid
+            else:
+                ok = mid
+    finally:
+        _set(cfg[0], name, raw)
+    value = f"{ok / 65536.0:.6g}" if ctype.cname == "int32_t" else str(ok)  # Q16 or an integer
+    return f"{'at most' if raw > default else 'at least'} {value}"
+
+
 def configs(fw: Firmware, table: Mapping[str, Any]) -> Optional[dict[str, Any]]:
     """One wn_config_t per leg (cffi structs): wn_config_default, then the table's fields
     for every leg, then that leg's own; each checked with the firmware's wn_config_check.
@@ -182,7 +222,9 @@ def configs(fw: Firmware, table: Mapping[str, Any]) -> Optional[dict[str, Any]]:
                      else f"controller.{field_name}")
             value = mine.get(field_name)
             got = f"{value!r}" if value is not None else "the default, against the keys you set"
+            bound = legal_bound(fw, cfg, leg, field_name)
+            legal = f"; {bound}" if bound else ""
             raise ControllerError(f"scenario key '{where}': out of the firmware's range for {leg} "
-                                  f"(wn_config_check in firmware/core/config.c), got {got}")
+                                  f"(wn_config_check in firmware/core/config.c), got {got}{legal}")
         out[leg] = cfg
     return out

@@ -213,8 +213,17 @@ def test_one_leg_controller_table_and_its_range_errors():
     assert sc.controller == {"R2": {"movement": {"swing_speed": 0.4}}, "coordination": {"r2_contra": 0.3}}
     with pytest.raises(scenario.ScenarioError, match=r"controller\.state_net"):
         scenario.from_dict({"controller": {"state_net": "chaotic"}})
-    with pytest.raises(scenario.ScenarioError, match=r"controller\.R2\.mmc_iterations"):
+    with pytest.raises(scenario.ScenarioError, match=r"controller\.R2\.mmc_iterations.*got 0; at least 1$"):
         Sweep({"base": {"controller": {"R2": {"mmc_iterations": 0}}}})
+    # the legal bound is the firmware's (config.c), found through wn_config_check: rule 1 only
+    # moves the PEP back, the hurry is at most 4x, a neighbour may miss 2 periods (20 ms)
+    for table, bound in (({"coordination": {"r1_ipsi": 0.05}}, "at most 0"),
+                         ({"movement": {"hurry_max": 5.0}}, "at most 4"),
+                         ({"stale_after_ms": 5}, "at least 20"),
+                         ({"coordination": {"r1_yield": 11}}, "at most 10")):
+        with pytest.raises(scenario.ScenarioError) as e:
+            Sweep({"base": {"controller": table}})
+        assert str(e.value).endswith(bound), str(e.value)
 
 
 def test_dask_local_cluster_gives_the_same_table(tmp_path: Path):
