@@ -153,19 +153,21 @@ def normalise(table: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _set(cfg, dotted: str, raw: Any) -> None:
+def _owner(cfg, dotted: str) -> tuple[Any, str]:
+    """The struct that holds a dotted field, and the field's own name."""
     *path, last = dotted.split(".")
     obj = cfg
     for p in path:
         obj = getattr(obj, p)
-    setattr(obj, last, raw)
+    return obj, last
+
+
+def _set(cfg, dotted: str, raw: Any) -> None:
+    setattr(*_owner(cfg, dotted), raw)
 
 
 def _get(cfg, dotted: str) -> Any:
-    obj = cfg
-    for p in dotted.split("."):
-        obj = getattr(obj, p)
-    return obj
+    return getattr(*_owner(cfg, dotted))
 
 
 def legal_bound(fw: Firmware, cfg, leg: str, name: str) -> Optional[str]:

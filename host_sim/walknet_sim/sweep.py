@@ -356,7 +356,6 @@ def _local(todo, workers: int, keep_dir: Optional[str]) -> Iterable[dict]:
     # spawn: a worker starts clean (no Box2D world or open bus inherited from this process)
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_worker_signals)
-    futures: dict = {}
     try:
         futures = {ex.submit(run_one, rid, s, d, keep_dir): (rid, s) for rid, s, d in todo}
         for fut in as_completed(futures):

@@ -97,8 +97,10 @@ def _figure(results: dict, speeds: list[float], path: Path) -> None:
     S = results["speeds"]
     v = np.array(speeds)
 
-    def series(m, key="mean"):
-        return np.array([np.nan if S[str(s)][m][key] is None else S[str(s)][m][key] for s in speeds])
+    def series(m, key="mean", group=None):
+        """One measure over the speeds (group: a nested table such as "phases")."""
+        return np.array([np.nan if (d := (S[str(s)][group] if group else S[str(s)])[m][key]) is None else d
+                         for s in speeds])
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     ax = axes[0]
@@ -127,14 +129,10 @@ def _figure(results: dict, speeds: list[float], path: Path) -> None:
                 capsize=3, label="duty factor", color="#333333")
     ax.errorbar(v, series("tripod_coordination_strength"), yerr=series("tripod_coordination_strength", "sd"),
                 marker="s", ms=4, capsize=3, label="tripod coordination strength", color="#2ca02c")
-
-    def phase(k, key="mean"):
-        return np.array([np.nan if S[str(s)]["phases"][k][key] is None else S[str(s)]["phases"][k][key]
-                         for s in speeds])
-
-    ax.errorbar(v, phase("R2/L2"), yerr=phase("R2/L2", "sd"), marker="^", ms=4, capsize=3,
-                label="contralateral phase R2/L2", color="#2c7fb8")
-    ax.errorbar(v, phase("L2/L3"), yerr=phase("L2/L3", "sd"), marker="v", ms=4, capsize=3,
+    ax.errorbar(v, series("R2/L2", group="phases"), yerr=series("R2/L2", "sd", "phases"), marker="^", ms=4,
+                capsize=3, label="contralateral phase R2/L2", color="#2c7fb8")
+    ax.errorbar(v, series("L2/L3", group="phases"), yerr=series("L2/L3", "sd", "phases"), marker="v", ms=4,
+                capsize=3,
                 label="ipsilateral phase L2/L3 (1/6 wave, 1/3 tetrapod, 1/2 tripod)", color="#8e6bbf")
     for y in (1 / 6, 1 / 3, 0.5):
         ax.axhline(y, color="#999999", lw=0.8, ls=":")

@@ -41,8 +41,8 @@ def _map(rows: list[dict], xs, ys, r1: float) -> dict:
             cells.append({"r1_contra": r1, "r2_contra": x, "r3_contra": y, "runs": len(rs),
                           "tripod_coordination_strength": tcs[i, j], "regular_within_5": regular[i, j],
                           "falls": int(falls[i, j])})
-    runs = sum(1 for r in rows if abs(r[R1] - r1) < 1e-9)
-    return {"r1_contra": r1, "tcs": tcs, "regular": regular, "falls": falls, "cells": cells, "runs": runs}
+    return {"r1_contra": r1, "tcs": tcs, "regular": regular, "falls": falls, "cells": cells,
+            "runs": sum(c["runs"] for c in cells)}
 
 
 def _falls(m: dict) -> str:
