@@ -114,9 +114,14 @@ class NodeBus:
         self.pending = []
         self.node.reset(now_ms)
 
-    def send_pending(self, now_ms: int) -> None:
+    def send_pending(self, now_ms: int, stamp_s: Optional[float] = None) -> None:
+        """Send this tick's frames, stamped with now_ms (or stamp_s: the global time of an
+        asynchronous run, where now_ms is the node's own clock)."""
         for can_id, data in self.pending:
-            self.bus.send(message(can_id, data, now_ms))
+            msg = message(can_id, data, now_ms)
+            if stamp_s is not None:
+                msg.timestamp = stamp_s
+            self.bus.send(msg)
             self.sent += 1
         self.pending = []
 
@@ -175,14 +180,17 @@ class BodyNode:
         self.next_ms: Optional[int] = None
         self._encoded: dict[tuple, bytes] = {}  # (walk, speed, counter) -> payload, by cantools
 
-    def send_command(self, now_ms: int, walk: bool, speed: float) -> None:
+    def send_command(self, now_ms: int, walk: bool, speed: float, stamp_s: Optional[float] = None) -> None:
         key = (int(walk), speed, self.counter)
         data = self._encoded.get(key)
         if data is None:  # a steady command repeats 16 payloads: encode each once
             data = self._encoded[key] = self.cmd_msg.encode({"WALK": key[0], "SPEED": speed,
                                                              "COUNTER": self.counter})
         self.counter = (self.counter + 1) & 0x0F
-        self.bus.send(message(self.cmd_msg.frame_id, data, now_ms))
+        msg = message(self.cmd_msg.frame_id, data, now_ms)
+        if stamp_s is not None:
+            msg.timestamp = stamp_s
+        self.bus.send(msg)
 
     def maybe_send_command(self, now_ms: int, walk: bool, speed: float) -> bool:
         """Send if the cycle time (GenMsgCycleTime) has come."""

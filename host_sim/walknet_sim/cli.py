@@ -3,7 +3,9 @@
     walknet-sim run [--speed V] [--duration S] [--terrain KIND] [--terrain-seed N]
                     [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR] [--no-video]
                     [--bus-interface NAME] [--bus-channel CH]
+                    [--timing async|lockstep] [--timing-seed N] [--drift-ppm X] [--jitter-us Y]
     walknet-sim sweep SWEEP.toml --out DIR [--workers N] [--engine local|dask] [--scheduler ADDR]
+                    [--timing ...] [--timing-seed N] [--drift-ppm X] [--jitter-us Y]
     walknet-sim analyze DIR
     walknet-sim sniff [--log FILE | --interface NAME --channel CH] [--count N]
 
@@ -45,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
                      "socketcan: a kernel bus, docs/socketcan.md)")
     run.add_argument("--bus-channel", help="channel of that bus (default walknet; socketcan: vcan0, can0)")
 
+    _timing_flags(run)
+
     sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each")
     sw.add_argument("sweep_file", type=Path, help="TOML sweep file: [base], [grid], [random] (docs/sweeps.md)")
     sw.add_argument("--out", type=Path, required=True, help="directory of results.parquet / results.csv")
@@ -55,6 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--keep-runs", action="store_true", help="keep each run's logs under OUT/runs/")
     sw.add_argument("--retry-failed", action="store_true", help="run the failed rows of the table again")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _timing_flags(sw)
 
     an = sub.add_parser("analyze", help="recompute the metrics of a run from can.log alone")
     an.add_argument("run_dir", type=Path)
@@ -67,6 +72,22 @@ def _parser() -> argparse.ArgumentParser:
     sn.add_argument("--count", type=int, default=0, help="stop after N frames (0 = never)")
     sn.add_argument("--timeout", type=float, default=0.0, help="stop after S s without a frame (0 = never)")
     return p
+
+
+def _timing_flags(p: argparse.ArgumentParser) -> None:
+    """The [timing] table's flags (docs/timing.md), for run and sweep alike."""
+    g = p.add_argument_group("timing", "the nodes' clocks; override the scenario's [timing] table")
+    g.add_argument("--timing", choices=("async", "lockstep"),
+                   help="async: each node on its own clock (the default); lockstep: one tick for all")
+    g.add_argument("--timing-seed", type=int, help="seed of the phases, drifts and jitter")
+    g.add_argument("--drift-ppm", type=float, help="bound of each node's clock drift, ppm")
+    g.add_argument("--jitter-us", type=float, help="each tick starts up to this much late, us")
+
+
+def _timing_overrides(args: argparse.Namespace) -> dict:
+    given = {"mode": args.timing, "seed": args.timing_seed, "drift_ppm": args.drift_ppm,
+             "jitter_us": args.jitter_us}
+    return {k: v for k, v in given.items() if v is not None}
 
 
 def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
@@ -94,6 +115,9 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         d[path[-1]] = value
     if args.no_video:
         data.setdefault("output", {})["video"] = False
+    timing = _timing_overrides(args)
+    if timing:
+        data["timing"] = dict(data.get("timing", {}), **timing)
     if args.fault:  # after the scenario file's own faults
         from . import faults
 
@@ -161,7 +185,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise scenario_mod.ScenarioError("--workers: at least 1")
-    sweep = Sweep.load(args.sweep_file)
+    sweep = Sweep.load(args.sweep_file, timing=_timing_overrides(args))
     try:
         rows = run_sweep(sweep, args.out, workers=args.workers, engine=args.engine, scheduler=args.scheduler,
                          keep_runs=args.keep_runs, retry_failed=args.retry_failed,

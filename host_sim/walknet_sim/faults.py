@@ -206,10 +206,15 @@ class _Window:
 class FaultInjector:
     """Applies a scenario's faults to one run's LegNetwork on the lockstep bus."""
 
-    def __init__(self, faults: list[Fault], seed: int, net, fw, period_ms: int, channel: str):
-        from . import simbus  # the lockstep bus is the only one faults apply to
+    def __init__(self, faults: list[Fault], seed: int, net, fw, period_ms: int, channel: str,
+                 timed: bool = False):
+        from . import simbus, timing  # the walknet-sim bus is the only one faults apply to
 
         self.net, self.fw, self.period_ms = net, fw, period_ms
+        # timed: the bus in time of an asynchronous run (timing.TimedArbiter); on_tick is then
+        # called on the run's 10 ms grid of global time, and a reset happens at the first
+        # grid instant at or after its t_s, at the leg's own clock reading.
+        self.timed = timed
         self.windows = [_Window(f) for f in faults]
         self.by_kind: dict[str, list[_Window]] = collections.defaultdict(list)
         for w in self.windows:
@@ -218,7 +223,8 @@ class FaultInjector:
         self.babble_rng = random.Random(f"walknet-faults:{seed}:babble")
         # Without faults the arbiter runs with no hooks: arbitration and the bit budget stay,
         # and no frame pays a Python call per receiver for a fault that is not there.
-        self.arbiter = simbus.Arbiter(channel, period_ms, hooks=self if self.windows else None)
+        arbiter_class = timing.TimedArbiter if timed else simbus.Arbiter
+        self.arbiter = arbiter_class(channel, period_ms, hooks=self if self.windows else None)
         self.counts = {n: collections.Counter() for n in (*NODES, "BABBLE", "ROGUE")}
         self.carried = {leg: collections.Counter() for leg in LEGS}  # firmware counters before a reset
         self.tec: dict[str, int] = collections.Counter()
@@ -260,7 +266,7 @@ class FaultInjector:
     def on_tick(self, now_ms: int, arbiter) -> None:
         """Before the tick's arbitration: resets due at the next tick, bus-off recovery,
         delayed frames due, the babbler's and the rogue's frames."""
-        nxt = now_ms + self.period_ms
+        nxt = now_ms if self.timed else now_ms + self.period_ms
         for i, w in enumerate(self.windows):
             f = w.fault
             if f.kind == "reset" and i not in self.resets_done and w.t0 <= nxt:
@@ -326,7 +332,8 @@ class FaultInjector:
         self.carried[leg].update({k: v for k, v in before.items()})
         arbiter.flush_sender(leg)
         self.delayed.pop(leg, None)
-        nb.reset(at_ms)
+        clock = getattr(nb, "clock", None)  # an asynchronous run: the leg's own ms counter
+        nb.reset(clock.local_ms(at_ms * 1000) if clock is not None else at_ms)
         self.counts[leg]["resets"] += 1
 
     def _babble(self, now_ms: int, arbiter) -> None:
@@ -387,16 +394,18 @@ class FaultInjector:
 
 
 def install(sc, net, fw, period_ms: int) -> Optional[FaultInjector]:
-    """Arbitration, bus time and the scenario's faults on a run's lockstep bus (None on any
-    other interface, which the scenario check allows only without faults)."""
+    """Arbitration, bus time and the scenario's faults on a run's walknet-sim bus: per tick
+    (simbus.Arbiter) in lockstep, in microseconds (timing.TimedArbiter) in an asynchronous
+    run. None on any other interface, which the scenario check allows only without faults."""
     if sc.bus.interface != "walknet-sim":
         return None
-    return FaultInjector(list(sc.fault), sc.fault_seed, net, fw, period_ms, sc.bus.channel)
+    return FaultInjector(list(sc.fault), sc.fault_seed, net, fw, period_ms, sc.bus.channel,
+                         timed=sc.timing.mode == "async")
 
 
 def observe_run(data: dict[str, Any], out_dir) -> tuple[dict[str, Any], list[dict[str, set[str]]]]:
     """Run a scenario (a dict, as in a scenario file) into out_dir and read after every tick
-    which neighbours each leg's firmware holds valid: (summary, per tick {leg: valid
+    (every 10 ms of the run's grid in an asynchronous run) which neighbours each leg's firmware holds valid: (summary, per tick {leg: valid
     neighbours}). It only observes, so the run is the one `walknet-sim run` makes; the fault
     tests and tools/experiment_faults.py measure detection and rejoin ticks with it."""
     from pathlib import Path
@@ -406,13 +415,7 @@ def observe_run(data: dict[str, Any], out_dir) -> tuple[dict[str, Any], list[dic
 
     r = Run(from_dict(data), Path(out_dir))
     tables: list[dict[str, set[str]]] = []
-    inner = r.net.tick_q16
-
-    def observed(now_ms, *a, **k):
-        inner(now_ms, *a, **k)
-        tables.append({leg: nb.node.valid_neighbours() for leg, nb in r.net.nodes.items()})
-
-    r.net.tick_q16 = observed
+    r.on_sample = lambda k: tables.append({leg: nb.node.valid_neighbours() for leg, nb in r.net.nodes.items()})
     try:
         summary = r.run()
     finally:

@@ -241,6 +241,8 @@ class Plant:
         # without it a left/right symmetric start stays symmetric in this symmetric world.
         self._noise = float(joint_noise_rad)
         self._rng = np.random.default_rng(noise_seed)
+        self._exact_at = -1
+        self._tips_at = -1
         self._update_sensors()
 
     # ---- placement ---------------------------------------------------------
@@ -284,28 +286,90 @@ class Plant:
         if n < 1 or abs(n * self._dt - dt_control) > 1e-9:
             raise ValueError(f"dt_control {dt_control} s is not a multiple of the physics "
                              f"step {self._dt} s")
-        kp, vmax = self.servo.kp, self.servo.max_speed
-        world, joints, targets = self._world, self._joints, self._targets.ravel()
-        foot_index, sub = self._foot_index, self.physics.substeps
-        body_shape = self._body_shape
+        targets = self._targets.ravel()
         for _ in range(n):
-            q = self._read_angles()
-            # np.minimum/maximum: np.clip costs several us on 18 values
-            speeds = np.minimum(np.maximum(kp * (targets - q), -vmax), vmax).tolist()
-            for joint, v in zip(joints, speeds):
-                joint.motor_speed = v
-            world.step(self._dt, sub)
-            begin, end = world.contact_events()
-            for events, sign in ((begin, 1), (end, -1)):
-                for a, b in events:
-                    for sid in (a, b):
-                        leg = foot_index.get(sid)
-                        if leg is not None:
-                            self._foot_touch[leg] += sign
-                        elif sid == body_shape:
-                            self._body_touch += sign
-            self._steps += 1
+            self._physics_step(targets, self._read_angles())
         self.time = self._steps * self._dt
+        self._update_sensors()
+
+    def _physics_step(self, targets: np.ndarray, q: np.ndarray) -> None:
+        """One physics step: the servos' own loop on the exact angles q, Box2D, the touch
+        events of the feet and the body."""
+        kp, vmax = self.servo.kp, self.servo.max_speed
+        # np.minimum/maximum: np.clip costs several us on 18 values
+        speeds = np.minimum(np.maximum(kp * (targets - q), -vmax), vmax).tolist()
+        for joint, v in zip(self._joints, speeds):
+            joint.motor_speed = v
+        self._world.step(self._dt, self.physics.substeps)
+        begin, end = self._world.contact_events()
+        foot_index, body_shape = self._foot_index, self._body_shape
+        for events, sign in ((begin, 1), (end, -1)):
+            for a, b in events:
+                for sid in (a, b):
+                    leg = foot_index.get(sid)
+                    if leg is not None:
+                        self._foot_touch[leg] += sign
+                    elif sid == body_shape:
+                        self._body_touch += sign
+        self._steps += 1
+
+    # ---- the asynchronous loop's interface (timing.py) ---------------------
+    # Nodes tick at their own times: the physics runs one step at a time, each step with
+    # the targets in force at its start, and a node reads its own leg's sensors of the
+    # step at or just before its tick. The whole-robot update (fall, joint separation,
+    # what the feet met) runs on the run's 10 ms grid, as in lockstep (sense()).
+    @property
+    def step_us(self) -> int:
+        return int(round(self._dt * 1_000_000))
+
+    @property
+    def steps(self) -> int:
+        return self._steps
+
+    def _exact_angles(self) -> np.ndarray:
+        """The exact 18 joint angles of the present state, computed once per state (the
+        servos of the next step and every node reading this state share them)."""
+        if self._exact_at != self._steps:
+            self._exact = self._read_angles()
+            self._exact_at = self._steps
+            self._tips_at = -1
+        return self._exact
+
+    def step_one(self, targets: np.ndarray) -> None:
+        """One physics step with these 18 targets (leg-major, already clipped)."""
+        self._physics_step(targets, self._exact_angles())
+        self.time = self._steps * self._dt
+
+    @property
+    def targets(self) -> np.ndarray:
+        """The joint targets set last (6 x 3, clipped), rad."""
+        return self._targets.copy()
+
+    def exact_leg_angles(self, leg: int) -> np.ndarray:
+        """leg's 3 joint angles in the present state, without sensor noise."""
+        return self._exact_angles()[3 * leg:3 * leg + 3].copy()
+
+    def clip_targets(self, leg: int, q) -> np.ndarray:
+        return np.minimum(np.maximum(np.asarray(q, dtype=np.float64), self._lo[leg]), self._hi[leg])
+
+    def read_leg(self, leg: int) -> tuple[np.ndarray, bool]:
+        """What leg's sensors read in the present state: its 3 joint angles (with the
+        seeded noise, drawn per read) and its ground contact."""
+        q = self._exact_angles()[3 * leg:3 * leg + 3]
+        if self._noise > 0.0:
+            q = q + self._rng.normal(0.0, self._noise, 3)
+        if self._foot_touch[leg] > 0:
+            return q, True
+        if self._tips_at != self._steps:
+            self._tip_pos = self._tips.world_points(self._tip_local).astype(np.float64)
+            self._tips_at = self._steps
+        tip = self._tip_pos[leg]
+        reach = self.geometry.foot_radius + self.physics.contact_threshold
+        hit = self._world.ray_fraction((tip[0], tip[1]), (0.0, -reach), self._queries[leg])
+        return q, hit is not None
+
+    def sense(self) -> None:
+        """The whole-robot update of the present state (what step() does after its steps)."""
         self._update_sensors()
 
     # ---- sensing -----------------------------------------------------------

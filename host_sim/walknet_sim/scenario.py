@@ -27,6 +27,12 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [bus]
     interface = "walknet-sim" # any python-can interface: walknet-sim (lockstep, fast), virtual, ...
     channel = "walknet"       # channel name (socketcan: vcan0, can0; docs/socketcan.md)
+    [timing]                  # the nodes' clocks (timing.py, docs/timing.md)
+    mode = "async"            # async (each node on its own clock) | lockstep (one tick for all)
+    seed = 1                  # phases, drifts and jitter
+    phase_ms = "random"       # or seven values, ms: L1, L2, L3, R1, R2, R3, BODY
+    drift_ppm = 50.0          # a bound (each node drawn within +-bound) or seven values
+    jitter_us = 200.0         # each tick starts up to this much late (drawn per tick)
     [firmware]
     backend = "host"          # host (the host library) | board (six emulated STM32F103 boards
                               # running build/stm32f103/walknet-leg.elf, docs/boards.md)
@@ -55,6 +61,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import timing as timing_mod
 from .geometry import LEG_NAMES as LEGS
 
 SPEED_MAX_MPS = 2.0
@@ -64,7 +71,9 @@ CONTROL_PERIOD_S = 0.01
 
 FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
          "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
-         "bus.interface": "--bus-interface", "firmware.backend": "--firmware", "bus.channel": "--bus-channel"}
+         "bus.interface": "--bus-interface", "firmware.backend": "--firmware", "bus.channel": "--bus-channel",
+         "timing.mode": "--timing", "timing.seed": "--timing-seed", "timing.drift_ppm": "--drift-ppm",
+         "timing.jitter_us": "--jitter-us"}
 """The command-line flag that sets each scenario key, so that an error can name both."""
 TERRAIN_KINDS = ("flat", "irregular", "obstacle", "step")
 START_MODES = ("random", "tripod", "same-x")
@@ -113,6 +122,9 @@ class Bus:
 
 
 FIRMWARE_BACKENDS = ("host", "board")
+ASYNC_INTERFACES = ("walknet-sim", "virtual")
+"""The buses an asynchronous run can use: walknet-sim (arbitration and bus time in us,
+timing.TimedArbiter) and python-can's virtual bus (a frame arrives as it is sent)."""
 
 
 @dataclass
@@ -145,6 +157,7 @@ class Scenario:
     sensors: Sensors = field(default_factory=Sensors)
     bus: Bus = field(default_factory=Bus)
     firmware: FirmwareBackend = field(default_factory=FirmwareBackend)
+    timing: timing_mod.Timing = field(default_factory=timing_mod.Timing)
     perturbation: list[Perturbation] = field(default_factory=list)
     output: Output = field(default_factory=Output)
     fault_seed: int = 1                                  # faults.py: every random draw of the faults
@@ -217,6 +230,11 @@ def from_dict(data: dict[str, Any]) -> Scenario:
             from . import faults
 
             sc.fault = faults.parse_tables(value)
+        elif key == "timing":
+            try:
+                sc.timing = timing_mod.parse(value)
+            except timing_mod.TimingError as e:
+                raise ScenarioError(str(e)) from None
         elif key == "fault_seed":
             sc.fault_seed = _check_type(key, value, int)
         elif key in ("speed_mps", "duration_s"):
@@ -227,7 +245,7 @@ def from_dict(data: dict[str, Any]) -> Scenario:
             sc.controller = controller.normalise(value)
         else:
             known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", "fault",
-                                      "fault_seed", *_TABLES]))
+                                      "fault_seed", "timing", *_TABLES]))
             raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
     validate(sc)
     return sc
@@ -257,6 +275,21 @@ def validate(sc: Scenario) -> None:
     if (sc.firmware.backend == "board" or sc.firmware.board_io) and (sc.fault or sc.controller):
         raise ScenarioError("scenario key 'firmware.backend': the emulated boards run the flashed image "
                             "with its own config; [[fault]] and [controller] need the host backend")
+    try:
+        timing_mod.check(sc.timing)
+    except timing_mod.TimingError as e:
+        raise ScenarioError(str(e)) from None
+    if sc.timing.mode == "async":
+        if sc.firmware.backend == "board":
+            raise ScenarioError("scenario key 'timing.mode': the emulated boards run in lockstep "
+                                "(--timing lockstep)")
+        if sc.bus.interface not in ASYNC_INTERFACES:
+            raise ScenarioError(f"scenario key 'timing.mode': 'async' runs on an in-process bus "
+                                f"({', '.join(ASYNC_INTERFACES)}), not on {sc.bus.interface!r}, whose "
+                                f"delivery times are the wall clock's; use --timing lockstep there")
+        if sc.firmware.board_io:
+            raise ScenarioError("scenario key 'timing.mode': firmware.board_io runs in lockstep only; "
+                                "use --timing lockstep")
     if not 0.0 <= sc.speed_mps <= SPEED_MAX_MPS:
         raise ScenarioError(f"scenario key 'speed_mps': from 0 to {SPEED_MAX_MPS} m/s (what BODY_COMMAND "
                             f"carries; the gait is tuned for 0.03..0.25), got {sc.speed_mps}")

@@ -1,6 +1,20 @@
-"""The lockstep loop: plant -> leg nodes -> bus -> plant, and everything a run writes.
+"""The run loops: plant -> leg nodes -> bus -> plant, and everything a run writes.
 
-One control tick (10 ms, the firmware's control_period_ms) at time t:
+Two loops, chosen by the scenario's [timing] mode (timing.py, docs/timing.md).
+
+async (the default): every node ticks on its own clock (phase, drift, jitter), the plant
+steps at its own rate, the bus carries frames in microseconds (Run._run_async):
+  - events in global time: the six legs' ticks, the body node's BODY_COMMAND ticks, and the
+    run's 10 ms grid, on which trace.csv is sampled, the plant's whole-robot update (falls)
+    runs and the faults' timers act;
+  - before each event the bus runs up to its time (timing.TimedArbiter) and the physics
+    runs every step that ends by then, each step with the joint targets in force at its
+    start;
+  - a leg's tick reads its own sensors of the physics step at or just before the tick, takes
+    the frames in its receive queue, steps its firmware with its own clock's now_ms, and
+    sends; its targets hold from its tick until its next one.
+
+lockstep: one control tick (10 ms, the firmware's control_period_ms) at time t:
   1. the plant's sensors of time t (joint angles, ground contact) go to each leg node;
   2. each node takes the frames pending on its own python-can Bus (all sent in earlier
      ticks), steps its firmware agent and queues its frames; only when every node has
@@ -15,17 +29,18 @@ but the frames on the bus.
 
 from __future__ import annotations
 
+import collections
 import gc
 import json
 import time
 import traceback
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
-from . import analysis, canlog, controller, plots, recorder, recovery
+from . import analysis, canlog, controller, plots, recorder, recovery, timing
 from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
@@ -137,6 +152,11 @@ class Run:
             if sc.firmware.backend == "host" and not sc.firmware.board_io else None
         self.nodes = [self.net.nodes[leg].node for leg in LEGS]
         self.ticks_done = 0
+        self.on_sample: Optional[Callable[[int], None]] = None  # called after each 10 ms sample
+        self.clocks = timing.make_clocks(sc.timing) if sc.timing.mode == "async" else None
+        if self.clocks is not None:
+            for leg in LEGS:
+                self.net.nodes[leg].clock = self.clocks[leg]
         # What the run is, written before it starts, so a crash cannot lose it.
         (self.out / "robot.json").write_text(json.dumps(_robot_json(self.geometry, self.period_s),
                                                         indent=2, sort_keys=True) + "\n")
@@ -147,7 +167,18 @@ class Run:
     def _perturbed(self, t: float) -> list[int]:
         return [LEGS.index(p.leg) for p in self.sc.perturbation if p.t_s <= t < p.t_s + p.duration_s]
 
+    def _progress_bar(self, progress: bool):
+        if not progress:
+            return None
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return None
+        return tqdm(total=self.n_ticks, unit="tick", desc="walknet-sim", leave=False)
+
     def run(self, progress: bool = False) -> dict[str, Any]:
+        if self.clocks is not None:
+            return self._run_async(progress)
         sc, plant, net = self.sc, self.plant, self.net
         held: dict[int, np.ndarray] = {}
         rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
@@ -160,13 +191,7 @@ class Run:
         o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
         perturbations = bool(sc.perturbation)
         buffered = 0
-        bar = None
-        if progress:
-            try:
-                from tqdm import tqdm
-                bar = tqdm(total=self.n_ticks, unit="tick", desc="walknet-sim", leave=False)
-            except ImportError:
-                bar = None
+        bar = self._progress_bar(progress)
         blocks: list[np.ndarray] = []  # the trace in memory too, for the summary's metrics
         wall0 = time.perf_counter()
         error = None
@@ -210,6 +235,8 @@ class Run:
                     plant.set_targets(tq)
                     plant.step(self.period_s)
                     self.ticks_done = k + 1
+                    if self.on_sample is not None:
+                        self.on_sample(k)
                     if bar is not None:
                         bar.update(1)
             except KeyboardInterrupt:  # Ctrl-C: stop, but keep and summarise what ran
@@ -222,6 +249,152 @@ class Run:
                     gc.enable()
                 self._flush(trace, rows, buffered)
                 blocks.append(rows[:buffered].copy())
+                net.close()
+                if self.faults is not None:
+                    self.faults.close()
+                if bar is not None:
+                    bar.close()
+        wall = time.perf_counter() - wall0
+        return self._finish(wall, error, np.concatenate(blocks))
+
+    def _run_async(self, progress: bool) -> dict[str, Any]:
+        """The asynchronous loop (module docstring): one event at a time in global us."""
+        sc, plant, net, clocks = self.sc, self.plant, self.net, self.clocks
+        period_us = self.period_ms * 1000
+        end_us = self.n_ticks * period_us
+        step_us = plant.step_us
+        arbiter = self.faults.arbiter if self.faults is not None else None
+        hooks_tick = self.faults.on_tick if self.faults is not None and self.faults.windows else None
+        nodebuses = [net.nodes[leg] for leg in LEGS]
+        body = net.body
+        of = self.fw.out_fields
+        o_targets = of["joint_target"]
+        o_flags = [of[n].start for n in ("swing", "ground_contact")]
+        o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
+        # the joint targets: in force (per physics step), commanded (the trace), queued
+        in_force = np.array(plant.targets)   # per leg, the command of its latest tick so far
+        targets = in_force.copy()             # what the servos get (a held leg: where it is)
+        commanded = in_force.copy()
+        queued: list[collections.deque] = [collections.deque() for _ in LEGS]
+        windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
+                   for p in sc.perturbation]
+        held: dict[int, np.ndarray] = {}
+        silenced = net.silenced
+        events = timing.EventQueue()
+        BODY_EVENT, SAMPLE = 6, 7
+        for i, leg in enumerate(LEGS):
+            t, ms = clocks[leg].next_tick()
+            events.push(t, 0, (i, ms))
+        t, ms = clocks["BODY"].next_tick()
+        events.push(t, 0, (BODY_EVENT, ms))
+        events.push(0, 1, (SAMPLE, 0))
+        rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
+        rows[:, :, 1] = np.arange(6)
+        blocks: list[np.ndarray] = []
+        buffered = 0
+        bar = self._progress_bar(progress)
+        sniffer = net.sniffer
+        wall0 = time.perf_counter()
+        error = None
+        gc_was_enabled = gc.isenabled()
+        gc.disable()
+
+        def advance_plant(t_us: int) -> None:
+            """Every physics step that ends at or before t_us, each with the targets in force
+            at its start (a leg's new targets count from its tick on)."""
+            while (plant.steps + 1) * step_us <= t_us:
+                s_us = plant.steps * step_us
+                for i, line in enumerate(queued):
+                    while line and line[0][0] <= s_us:
+                        in_force[i] = targets[i] = line.popleft()[1]
+                if windows:
+                    hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
+                    for i in hold:
+                        if i not in held:  # the servos hold where the leg is
+                            held[i] = plant.exact_leg_angles(i)
+                        targets[i] = held[i]
+                    for i in [i for i in held if i not in hold]:
+                        del held[i]
+                        targets[i] = in_force[i]
+                plant.step_one(targets.ravel())
+
+        with recorder.TraceWriter(self.out / "trace.csv") as trace:
+            try:
+                while len(events):
+                    t, prio, (what, ms) = events.pop()
+                    if t >= end_us:
+                        break
+                    if arbiter is not None:
+                        arbiter.now_us = t
+                        arbiter.advance(t)
+                    advance_plant(t)
+                    if what < 6:  # a leg's tick, at its own clock's now_ms
+                        nb = nodebuses[what]
+                        q, contact = plant.read_leg(what)
+                        nb.step_q16(ms, int(round(q[0] * 65536.0)), int(round(q[1] * 65536.0)),
+                                    int(round(q[2] * 65536.0)), 1 if contact else 0)
+                        out = nb.out
+                        cmd = plant.clip_targets(what, [w / 65536.0 for w in out[o_targets]])
+                        commanded[what] = cmd
+                        queued[what].append((t, cmd))
+                        if what in silenced:
+                            nb.pending = []
+                        else:
+                            nb.send_pending(ms, stamp_s=t / 1e6)
+                        t2, ms2 = clocks[LEGS[what]].next_tick()
+                        events.push(t2, 0, (what, ms2))
+                    elif what == BODY_EVENT:
+                        body.send_command(ms, getattr(sc, "walk", True), sc.speed_mps,
+                                          stamp_s=t / 1e6)
+                        t2, ms2 = clocks["BODY"].next_tick()
+                        events.push(t2, 0, (BODY_EVENT, ms2))
+                    else:  # the run's 10 ms grid: faults' timers, falls, the trace
+                        k = ms
+                        if hooks_tick is not None:
+                            hooks_tick(k * self.period_ms, arbiter)
+                        plant.sense()
+                        r = rows[buffered]
+                        r[:, 0] = k * self.period_s
+                        outs = np.array([nb.out for nb in nodebuses], dtype=np.float64)
+                        r[:, 2:4] = outs[:, o_flags]
+                        r[:, 4:8] = outs[:, o_lengths] / 65536.0
+                        r[:, 8:11] = plant.body_pose()
+                        r[:, 11:14] = plant.joint_angles()
+                        tq = commanded.copy()
+                        for i, v in held.items():
+                            tq[i] = v
+                        r[:, 14:17] = tq
+                        buffered += 1
+                        if buffered == TRACE_FLUSH_TICKS:
+                            self._flush(trace, rows, buffered)
+                            blocks.append(rows[:buffered].copy())
+                            buffered = 0
+                        sniffer.poll(None)
+                        self.ticks_done = k + 1
+                        if self.on_sample is not None:
+                            self.on_sample(k)
+                        if bar is not None:
+                            bar.update(1)
+                        if k + 1 < self.n_ticks:
+                            events.push((k + 1) * period_us, 1, (SAMPLE, k + 1))
+                if arbiter is not None:
+                    arbiter.now_us = end_us
+                    arbiter.advance(end_us)
+                advance_plant(end_us)
+                plant.sense()
+            except KeyboardInterrupt:
+                error = "interrupted"
+            except Exception as e:
+                error = f"{type(e).__name__}: {e}"
+                traceback.print_exc()
+            finally:
+                if gc_was_enabled:
+                    gc.enable()
+                self._flush(trace, rows, buffered)
+                blocks.append(rows[:buffered].copy())
+                sniffer.poll(None)
+                if arbiter is not None and hasattr(arbiter, "finish_stats"):
+                    arbiter.finish_stats()
                 net.close()
                 if self.faults is not None:
                     self.faults.close()
@@ -246,6 +419,16 @@ class Run:
             foot_z=legs(5), pep=legs(6), aep=legs(7), body_x=a[:, 0, 8], body_z=a[:, 0, 9],
             pitch=a[:, 0, 10], q=a[:, :, 11:14].transpose(1, 2, 0),
             q_target=a[:, :, 14:17].transpose(1, 2, 0))
+
+    def _timing_report(self) -> dict[str, Any]:
+        t = self.sc.timing
+        rep: dict[str, Any] = {"mode": t.mode}
+        if self.clocks is not None:
+            rep.update(seed=t.seed, nodes={n: c.report() for n, c in self.clocks.items()})
+            a = self.faults.arbiter if self.faults is not None else None
+            if a is not None:
+                rep["bus"] = {k: a.stats[k] for k in ("max_latency_us", "mean_latency_us", "waited")}
+        return rep
 
     def _finish(self, wall_s: float, error: Optional[str], trace: np.ndarray) -> dict[str, Any]:
         sc = self.sc
@@ -303,6 +486,8 @@ class Run:
             "node_counters": {leg: n.counters() for leg, n in zip(LEGS, self.nodes)},
             # faults.py: the faults applied, what each node counted, what the bus carried
             "faults": self.faults.report() if self.faults is not None else None,
+            # the nodes' clocks (timing.py): each node's phase, drift, period and jitter
+            "timing": self._timing_report(),
             "error": error,
         }
         recorder.write_summary(self.out / "summary.json", summary)

@@ -181,8 +181,15 @@ class Sweep:
                 self.runs.append((rid, s, data))
 
     @classmethod
-    def load(cls, path: str | Path) -> "Sweep":
-        return cls(scenario_mod.read_toml(path, "sweep", SweepError), source=str(path))
+    def load(cls, path: str | Path, timing: Optional[dict] = None) -> "Sweep":
+        """timing: [timing] keys that override the base's (the command line's --timing ...);
+        a key swept in [grid] or [random] still wins for its runs."""
+        spec = scenario_mod.read_toml(path, "sweep", SweepError)
+        if timing:
+            base = spec.setdefault("base", {})
+            if isinstance(base, dict):
+                base["timing"] = dict(base.get("timing", {}), **timing)
+        return cls(spec, source=str(path))
 
 
 def _describe(settings: dict) -> str:
