@@ -161,10 +161,16 @@ class LogData:
 
 
 def decode_log(frames: Iterable[Frame], stats: LogStats, db=None,
-               tick_period_s: float | None = None) -> LogData:
+               tick_period_s: float | None = None, stamped: str = "tick") -> LogData:
     """Decode the frames and rebuild the per-leg series, one column per tick.
 
-    tick_period_s snaps timestamps to the control grid (robust to sub-tick jitter)."""
+    tick_period_s snaps timestamps to the control grid. stamped says what a stamp is:
+    "tick", the time of the tick that sent the frame (a lockstep run): rounded to the grid;
+    "end", the frame's end of frame (an asynchronous run, timing.py): the frame's own
+    duration is taken off, which leaves the start of its transmission, at or after the tick
+    that sent it, and it is put on the first grid instant at or after that (where trace.csv
+    samples the leg's tick). A frame that waited for the bus across a grid instant lands
+    one sample late."""
     db = db or load_dbc()
     rows: dict[str, list] = {k: [] for k in ("t_s", "leg", "swing", "ground_contact",
                                             "foot_x_m", "foot_z_m", "pep_m", "tstd")}
@@ -191,7 +197,11 @@ def decode_log(frames: Iterable[Frame], stats: LogStats, db=None,
         stats.per_message[msg.name] = stats.per_message.get(msg.name, 0) + 1
         t = fr.t
         if tick_period_s:
-            t = round(t / tick_period_s) * tick_period_s
+            if stamped == "end":
+                sent = t - protocol.frame_bits(len(fr.data), extended=fr.extended) / BUS_BITRATE
+                t = math.ceil(round(sent / tick_period_s, 9)) * tick_period_s
+            else:
+                t = round(t / tick_period_s) * tick_period_s
         lm = LEG_MSG.match(msg.name)
         if lm:
             leg = lm.group("leg")
@@ -229,9 +239,9 @@ def decode_log(frames: Iterable[Frame], stats: LogStats, db=None,
 
 
 def load_log(path: str | Path, dbc_path: str | Path | None = None,
-             tick_period_s: float | None = None) -> LogData:
+             tick_period_s: float | None = None, stamped: str = "tick") -> LogData:
     frames, stats = read_log(path)
-    return decode_log(frames, stats, load_dbc(dbc_path), tick_period_s)
+    return decode_log(frames, stats, load_dbc(dbc_path), tick_period_s, stamped)
 
 
 def metrics_from_log(data: LogData | str | Path, dbc_path=None,
@@ -412,7 +422,11 @@ def analyze_run(run_dir: str | Path, dbc_path=None, pos_tol_m: float = POS_TOL_M
     robot = d / "robot.json"
     if robot.exists():
         period = json.loads(robot.read_text()).get("control_period_s")
-    log = load_log(d / "can.log", dbc_path, period)
+    mode = "lockstep"  # a run from before the [timing] table was in lockstep
+    sc_path = d / "scenario.json"
+    if sc_path.exists():
+        mode = (json.loads(sc_path.read_text()).get("timing") or {}).get("mode", "lockstep")
+    log = load_log(d / "can.log", dbc_path, period, "end" if mode == "async" else "tick")
     report: dict[str, Any] = {"run_dir": str(d), "can_metrics": metrics_from_log(log)}
     trace_path = d / "trace.csv"
     if not trace_path.exists():
