@@ -6,6 +6,10 @@ the harness over the physics alone, measured in one process.
 
 real_time_factor: simulated time / wall time of the default scenario (flat, 0.12 m/s, six
 firmware nodes on the lockstep bus, can.log and trace.csv written, no pictures, no video).
+sim_async_real_time_factor: the same with [timing] mode = "async" (each node on its own
+clock, the bus in microseconds, the physics stepped one step at a time; timing.py), run in
+the same repeats, interleaved with the lockstep run so that both meet the same load;
+async_over_lockstep is their ratio (target >= 0.7, docs/timing.md).
 harness_over_physics: wall time of that run / wall time of stepping the same world (same
 plant, same start) through the same joint targets, replayed open loop from the run's
 trace, with no controller, bus or logging (so both walk with the same contacts). Each figure is the best of N repeats (the least disturbed by other load).
@@ -45,10 +49,17 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    sc = scenario.from_dict({"duration_s": args.duration, "output": {"video": False}})
-    full, phys = [], []
+    base = {"duration_s": args.duration, "output": {"video": False}}
+    sc = scenario.from_dict(dict(base, timing={"mode": "lockstep"}))
+    sc_async = scenario.from_dict(dict(base, timing={"mode": "async"}))
+    full, phys, asyn = [], [], []
     for _ in range(args.repeat):
         with tempfile.TemporaryDirectory() as tmp:
+            ra = Run(sc_async, Path(tmp) / "async")
+            t0 = time.perf_counter()
+            summary_async = ra.run()
+            asyn.append(time.perf_counter() - t0)
+            ra.plant.close()
             r = Run(sc, Path(tmp) / "full")
             t0 = time.perf_counter()
             summary = r.run()
@@ -62,12 +73,16 @@ def main() -> int:
             phys.append(physics_only(r2, targets))
             r2.plant.close()
     result = {
-        "scenario": "default (flat, 0.12 m/s, default start)",
+        "scenario": "default (flat, 0.12 m/s, default start; lockstep and async)",
         "sim_time_s": args.duration,
         "repeats": args.repeat,
         "full_run_wall_s": min(full),
         "physics_only_wall_s": min(phys),
         "real_time_factor": args.duration / min(full),
+        "async_run_wall_s": min(asyn),
+        "sim_async_real_time_factor": args.duration / min(asyn),
+        "async_over_lockstep": min(full) / min(asyn),
+        "async_falls": summary_async["falls"],
         "physics_real_time_factor": args.duration / min(phys),
         "harness_over_physics": min(full) / min(phys),
         "falls": summary["falls"],
@@ -76,8 +91,9 @@ def main() -> int:
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
-    for k in ("real_time_factor", "harness_over_physics", "physics_real_time_factor",
-              "full_run_wall_s", "physics_only_wall_s"):
+    for k in ("real_time_factor", "sim_async_real_time_factor", "async_over_lockstep",
+              "harness_over_physics", "physics_real_time_factor", "full_run_wall_s",
+              "async_run_wall_s", "physics_only_wall_s"):
         print(f"{k:26s} {result[k]:.3f}")
     print(f"written {args.out}")
     return 0

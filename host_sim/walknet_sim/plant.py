@@ -33,6 +33,8 @@ from .terrain import Terrain
 
 N_LEGS = len(LEG_NAMES)
 N_JOINTS = 3
+NOISE_BLOCK = 512
+"""Leg reads of an asynchronous run draw their sensor noise this many at a time."""
 
 
 @dataclass(frozen=True)
@@ -243,6 +245,9 @@ class Plant:
         self._rng = np.random.default_rng(noise_seed)
         self._exact_at = -1
         self._tips_at = -1
+        self._noise_block = np.zeros((0, 3))
+        self._noise_at = 0
+        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()
         self._update_sensors()
 
     # ---- placement ---------------------------------------------------------
@@ -349,15 +354,23 @@ class Plant:
         """leg's 3 joint angles in the present state, without sensor noise."""
         return self._exact_angles()[3 * leg:3 * leg + 3].copy()
 
-    def clip_targets(self, leg: int, q) -> np.ndarray:
-        return np.minimum(np.maximum(np.asarray(q, dtype=np.float64), self._lo[leg]), self._hi[leg])
+    def clip_targets(self, leg: int, q) -> list[float]:
+        """3 joint targets of leg clipped to its joint limits (a servo never pushes
+        against a stop)."""
+        lo, hi = self._lo_list[leg], self._hi_list[leg]
+        return [min(max(q[0], lo[0]), hi[0]), min(max(q[1], lo[1]), hi[1]), min(max(q[2], lo[2]), hi[2])]
 
     def read_leg(self, leg: int) -> tuple[np.ndarray, bool]:
         """What leg's sensors read in the present state: its 3 joint angles (with the
-        seeded noise, drawn per read) and its ground contact."""
+        seeded noise, a new draw at every read, drawn in blocks from the plant's
+        generator) and its ground contact."""
         q = self._exact_angles()[3 * leg:3 * leg + 3]
         if self._noise > 0.0:
-            q = q + self._rng.normal(0.0, self._noise, 3)
+            if self._noise_at >= len(self._noise_block):
+                self._noise_block = self._rng.normal(0.0, self._noise, (NOISE_BLOCK, 3))
+                self._noise_at = 0
+            q = q + self._noise_block[self._noise_at]
+            self._noise_at += 1
         if self._foot_touch[leg] > 0:
             return q, True
         if self._tips_at != self._steps:

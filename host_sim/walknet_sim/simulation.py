@@ -275,7 +275,7 @@ class Run:
         in_force = np.array(plant.targets)   # per leg, the command of its latest tick so far
         targets = in_force.copy()             # what the servos get (a held leg: where it is)
         commanded = in_force.copy()
-        queued: list[collections.deque] = [collections.deque() for _ in LEGS]
+        queued: collections.deque = collections.deque()  # (from us, leg, targets), in time order
         windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
                    for p in sc.perturbation]
         held: dict[int, np.ndarray] = {}
@@ -304,9 +304,11 @@ class Run:
             at its start (a leg's new targets count from its tick on)."""
             while (plant.steps + 1) * step_us <= t_us:
                 s_us = plant.steps * step_us
-                for i, line in enumerate(queued):
-                    while line and line[0][0] <= s_us:
-                        in_force[i] = targets[i] = line.popleft()[1]
+                while queued and queued[0][0] <= s_us:
+                    _, i, cmd = queued.popleft()
+                    in_force[i] = cmd
+                    if i not in held:
+                        targets[i] = cmd
                 if windows:
                     hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
                     for i in hold:
@@ -326,8 +328,10 @@ class Run:
                         break
                     if arbiter is not None:
                         arbiter.now_us = t
-                        arbiter.advance(t)
-                    advance_plant(t)
+                        if arbiter.on_wire is not None or arbiter.pending:
+                            arbiter.advance(t)
+                    if (plant.steps + 1) * step_us <= t:
+                        advance_plant(t)
                     if what < 6:  # a leg's tick, at its own clock's now_ms
                         nb = nodebuses[what]
                         q, contact = plant.read_leg(what)
@@ -336,7 +340,7 @@ class Run:
                         out = nb.out
                         cmd = plant.clip_targets(what, [w / 65536.0 for w in out[o_targets]])
                         commanded[what] = cmd
-                        queued[what].append((t, cmd))
+                        queued.append((t, what, cmd))
                         if what in silenced:
                             nb.pending = []
                         else:

@@ -40,10 +40,10 @@ from __future__ import annotations
 import collections
 import heapq
 import random
-from dataclasses import dataclass, field
-from typing import Any, Callable, Optional, Union
+from dataclasses import dataclass
+from typing import Any, Optional, Union
 
-from . import protocol
+from . import protocol, simbus
 
 NODES = ("L1", "L2", "L3", "R1", "R2", "R3", "BODY")
 """The nodes of the time model, in the order of the seven-value keys (phase_ms, drift_ppm)."""
@@ -270,12 +270,11 @@ class _Pending:
         self.submit_us, self.bits = submit_us, bits
 
 
-@dataclass
 class _OnWire:
-    p: _Pending
-    start_us: int
-    end_us: int
-    corrupted: bool = False
+    __slots__ = ("p", "start_us", "end_us", "corrupted")
+
+    def __init__(self, p: _Pending, start_us: int, end_us: int, corrupted: bool):
+        self.p, self.start_us, self.end_us, self.corrupted = p, start_us, end_us, corrupted
 
 
 class TimedArbiter:
@@ -400,10 +399,8 @@ class TimedArbiter:
             self.stats["waited"] += 1
         msg = p.msg
         msg.timestamp = w.end_us / 1_000_000
-        from .simbus import _channels  # the channel's Buses (every node's attachment)
-
         sender_bus = self.buses.get(p.sender)
-        for peer in _channels.get(self.channel, ()):
+        for peer in simbus._channels.get(self.channel, ()):  # every node's attachment
             if peer is sender_bus and not peer._receive_own:
                 continue
             if hooks is not None and not hooks.on_receive(self.names.get(id(peer), ""), p.sender, msg):

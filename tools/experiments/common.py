@@ -23,9 +23,25 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 
 
+TIMINGS = ("realistic", "stress", "lockstep")
+"""The clock settings an experiment runs at (docs/timing.md): realistic (the default: random
+phases, +-50 ppm, 200 us jitter), stress (random phases, +-20,000 ppm, 1,000 us jitter) and
+lockstep (one tick for all nodes, the loop of every result before the nodes had clocks)."""
+
+
+def timing_table(setting: str) -> dict:
+    from walknet_sim import timing
+
+    if setting == "lockstep":
+        return {"mode": "lockstep"}
+    return dict(mode="async", **(timing.REALISTIC if setting == "realistic" else timing.STRESS))
+
+
 def parser(name: str, doc: str) -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=f"{name}.py", description=doc.strip().split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "experiments" / name)
+    ap.add_argument("--timing", choices=TIMINGS, default="realistic",
+                    help="the nodes' clocks (default realistic; docs/timing.md)")
     ap.add_argument("--quick", action="store_true", help="the reduced sweep (<name>.quick.toml)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--engine", choices=("local", "dask"), default="local")
@@ -38,8 +54,13 @@ def sweep_path(name: str, quick: bool) -> Path:
     return HERE / (f"{name}.quick.toml" if quick else f"{name}.toml")
 
 
-def sweep_spec(name: str, quick: bool) -> dict:
-    return tomllib.loads(sweep_path(name, quick).read_text())
+def sweep_spec(name: str, quick: bool, timing: str = "realistic") -> dict:
+    """The experiment's sweep, its base at the clock setting `timing` (a [timing] key the
+    sweep file sets itself wins)."""
+    spec = tomllib.loads(sweep_path(name, quick).read_text())
+    base = spec.setdefault("base", {})
+    base["timing"] = dict(timing_table(timing), **base.get("timing", {}))
+    return spec
 
 
 def run(spec: dict, out: Path, args: argparse.Namespace, source: str) -> list[dict]:

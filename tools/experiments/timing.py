@@ -1,0 +1,245 @@
+#!/usr/bin/env python3
+"""Experiment 7: the paper's results on six clocks. The goals of experiments 2-5 and a bus
+with losses, side by side for lockstep and two asynchronous settings (docs/timing.md).
+
+    timing.py [--out DIR] [--quick] [--workers N] [--experiments DIR]
+
+It reads the results of `make experiments` at each clock setting (run_all.py --timing
+realistic | stress | lockstep: DIR/<name>, DIR/stress/<name>, DIR/lockstep/<name>), runs its
+own loss sweep (10 % random loss against none, at 0.05 and 0.25 m/s, start seeds 1-3, each
+setting), draws the tick phases of one run per asynchronous setting, and writes
+DIR/timing/table.md, results.json and timing.png. A setting whose experiments are missing
+is a '-' in the table, said in the output.
+
+Goals (realistic unless said; stress where it has its own):
+  starts: >= 99 % of the random starts of each speed regular within 5 steps (stress: 95 %), no fall;
+  held legs: every hold back within 2 steps (stress: within 3), no fall;
+  gait against speed: the gait class shares and the phases within 0.05 of lockstep;
+  ground: every-start limits within 10 mm of lockstep;
+  losses: 10 % random loss at 0.05 and 0.25 m/s walks the gait of the same speed without loss
+  (gait class shares within 0.10, tripod strength within 0.10, no fall).
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import common
+
+NAME = "timing"
+SETTINGS = ("lockstep", "realistic", "stress")
+LOSS_SPEEDS = (0.05, 0.25)
+LOSS_SEEDS = (1, 2, 3)
+CLASSES = ("wave", "tetrapod", "tripod")
+
+
+def _results(root: Path, setting: str, name: str):
+    d = root / name if setting == "realistic" else root / setting / name
+    p = d / "results.json"
+    return json.loads(p.read_text()) if p.exists() else None
+
+
+def _loss_sweep(args, setting: str, out: Path) -> dict:
+    spec = {"base": {"duration_s": 12.0 if args.quick else 20.0,
+                     "output": {"video": False, "settle_s": 4.0},
+                     "timing": common.timing_table(setting), "start": {"mode": "random"}},
+            "grid": {"speed_mps": list(LOSS_SPEEDS), "start.seed": list(LOSS_SEEDS[:2] if args.quick else LOSS_SEEDS),
+                     "fault": [[], [{"kind": "loss", "p": 0.1}]]}}
+    rows = common.run(spec, out, args, source=f"loss sweep ({setting})")
+    res = {}
+    for v in LOSS_SPEEDS:
+        for lossy in (False, True):
+            rs = [r for r in rows if r["speed_mps"] == v and bool(json.loads(r["fault"]) if isinstance(r["fault"], str)
+                                                                  else r["fault"]) == lossy]
+            res[f"{v}:{'loss' if lossy else 'none'}"] = {
+                "runs": len(rs), "falls": int(sum(1 for r in rs if r.get("falls"))),
+                **{c: common.stats(r.get(f"gait_fractions.{c}") for r in rs)["mean"] for c in CLASSES},
+                "tripod_strength": common.stats(r.get("tripod_coordination_strength") for r in rs)["mean"]}
+    return res
+
+
+def _phase_runs(args, out: Path) -> dict:
+    """One 4 s run per asynchronous setting: each leg's LEG_STATE times (the tick phases)."""
+    import can
+
+    from walknet_sim import scenario
+    from walknet_sim.simulation import run_scenario
+
+    times = {}
+    for setting in ("realistic", "stress"):
+        d = out / f"phases-{setting}"
+        run_scenario(scenario.from_dict({"duration_s": 4.0, "output": {"video": False},
+                                         "timing": common.timing_table(setting)}), d, pictures=False)
+        per = {}
+        for m in can.LogReader(str(d / "can.log")):
+            if 0x21 <= m.arbitration_id <= 0x26:
+                per.setdefault(("L1", "L2", "L3", "R1", "R2", "R3")[m.arbitration_id - 0x21], []).append(m.timestamp)
+        summary = json.loads((d / "summary.json").read_text())
+        times[setting] = {"frames": per, "clocks": summary["timing"]["nodes"]}
+    return times
+
+
+def _figure(phase: dict, gait: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), gridspec_kw={"width_ratios": [1, 1, 1.2]})
+    colours = dict(zip(("L1", "L2", "L3", "R1", "R2", "R3"), plt.cm.tab10.colors))
+    for ax, setting in zip(axes[:2], ("realistic", "stress")):
+        for leg, ts in sorted(phase[setting]["frames"].items()):
+            t = np.array(ts)
+            ax.plot(t, (t * 1000.0) % 10.0, ".", ms=1.5, color=colours[leg], label=leg)
+        c = phase[setting]["clocks"]
+        ax.set_title(f"{setting}: LEG_STATE end of frame within the 10 ms period", fontsize=9)
+        ax.set_xlabel("time, s")
+        ax.set_ylabel("ms after a multiple of 10 ms")
+        ax.set_ylim(0, 10)
+        drift = ", ".join(f"{leg} {c[leg]['drift_ppm']:+.0f}" for leg in ("L1", "L2", "L3", "R1", "R2", "R3"))
+        ax.text(0.01, -0.26, f"drift ppm: {drift}", transform=ax.transAxes, fontsize=7)
+        ax.legend(fontsize=7, markerscale=6, loc="upper right", ncol=3)
+    ax = axes[2]
+    speeds = sorted({float(v) for s in gait.values() if s for v in s})
+    width = 0.8 / len(SETTINGS)
+    bottoms = {}
+    hatch = {"wave": "", "tetrapod": "//", "tripod": "xx"}
+    for k, setting in enumerate(SETTINGS):
+        g = gait.get(setting) or {}
+        x = np.arange(len(speeds)) + (k - 1) * width
+        bottom = np.zeros(len(speeds))
+        for cls in CLASSES:
+            vals = np.array([((g.get(str(v)) or g.get(f"{v}") or {}).get("gait_fractions", {}).get(cls, {}) or {}).get("mean") or 0.0
+                             for v in speeds])
+            ax.bar(x, vals, width * 0.95, bottom=bottom, color=plt.cm.Set2.colors[k], hatch=hatch[cls],
+                   edgecolor="#333333", lw=0.4, label=f"{setting} {cls}" if True else None)
+            bottom += vals
+        bottoms[setting] = bottom
+    ax.set_xticks(np.arange(len(speeds)), [f"{v:.2f}" for v in speeds])
+    ax.set_xlabel("speed command, m/s (bars: lockstep, realistic, stress)")
+    ax.set_ylabel("share of the walk")
+    ax.set_title("gait classes against speed (hatching: wave, tetrapod //, tripod xx)", fontsize=9)
+    ax.legend(fontsize=6, ncol=3, loc="upper left", bbox_to_anchor=(0, -0.18))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _row(label: str, cells: list, goal: str) -> list:
+    return [label] + cells + [goal]
+
+
+def main() -> int:
+    ap = common.parser(NAME, __doc__)
+    ap.add_argument("--experiments", type=Path, default=common.ROOT / "out" / "experiments",
+                    help="where make experiments wrote its results (default out/experiments)")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    root = args.experiments
+    res: dict = {"settings": {}, "missing": []}
+    for setting in SETTINGS:
+        r = {name: _results(root, setting, name) for name in ("starts", "perturbation", "gait_speed", "ground")}
+        for name, v in r.items():
+            if v is None:
+                res["missing"].append(f"{setting}/{name}")
+        r["loss"] = _loss_sweep(args, setting, args.out / f"loss-{setting}")
+        res["settings"][setting] = r
+    if res["missing"]:
+        print("timing: no results for " + ", ".join(res["missing"]) + " (run make experiments at that setting)",
+              file=sys.stderr)
+    S = res["settings"]
+    rows = []
+    # starts
+    sp = sorted({v for s in S.values() if s["starts"] for v in s["starts"]["speeds"]}, key=float)
+    for v in sp:
+        cells = []
+        for setting in SETTINGS:
+            d = (S[setting]["starts"] or {}).get("speeds", {}).get(v)
+            cells.append("-" if d is None else f"{d['regular_within_5_without_fall']}/{d['starts']} "
+                         f"({100 * d['share']:.1f} %), falls {d['falls']}")
+        rows.append(_row(f"starts {float(v):.2f} m/s regular <= 5 steps", cells, ">= 99 % (stress 95 %), no fall"))
+    # held legs
+    pv = sorted({v for s in S.values() if s["perturbation"] for v in s["perturbation"]["by_speed"]}, key=float)
+    for v in pv:
+        cells = []
+        for setting in SETTINGS:
+            d = (S[setting]["perturbation"] or {}).get("by_speed", {}).get(v)
+            if d is None:
+                cells.append("-")
+                continue
+            within3 = sum(n for k, n in d["histogram"].items() if k != "None" and int(k) <= 3)
+            cells.append(f"{d['within_goal']}/{d['runs']} within 2, {within3} within 3, "
+                         f"max {common.fmt(d['recovery_steps']['max'], '{:.0f}')}, falls {d['falls']}")
+        rows.append(_row(f"held legs {float(v):.2f} m/s", cells, "all within 2 (stress: 3), no fall"))
+    # gait against speed
+    res["gait_vs_lockstep"] = {}
+    gl = (S["lockstep"]["gait_speed"] or {}).get("speeds", {})
+    for v in sorted(gl, key=float):
+        cells = []
+        for setting in SETTINGS:
+            d = (S[setting]["gait_speed"] or {}).get("speeds", {}).get(v)
+            if d is None:
+                cells.append("-")
+                continue
+            shares = " / ".join(f"{d['gait_fractions'][c]['mean']:.2f}" for c in CLASSES)
+            if setting == "lockstep":
+                cells.append(f"{shares}")
+                continue
+            dev = max(abs(d["gait_fractions"][c]["mean"] - gl[v]["gait_fractions"][c]["mean"]) for c in CLASSES)
+            pdev = _phase_dev(d, gl[v])
+            res["gait_vs_lockstep"][f"{setting}:{v}"] = {"share_dev": dev, "phase_dev": pdev}
+            cells.append(f"{shares} (shares dev {dev:.2f}, phases dev {common.fmt(pdev, '{:.2f}')})")
+        rows.append(_row(f"gait {float(v):.2f} m/s: wave / tetrapod / tripod", cells, "within 0.05 of lockstep"))
+    # ground
+    kinds = sorted({k for s in S.values() if s["ground"] for k in s["ground"]["kinds"]})
+    for k in kinds:
+        cells = []
+        for setting in SETTINGS:
+            d = (S[setting]["ground"] or {}).get("kinds", {}).get(k)
+            cells.append("-" if d is None else f"{common.fmt(_mm(d['largest_passed_m']), '{:.0f}')} mm "
+                         f"(half {common.fmt(_mm(d['largest_passed_by_half_m']), '{:.0f}')} mm)")
+        rows.append(_row(f"ground {k.replace('_m', '').replace('_', ' ')}: every start", cells,
+                         "within 10 mm of lockstep"))
+    # losses
+    for v in LOSS_SPEEDS:
+        cells = []
+        for setting in SETTINGS:
+            a, b = S[setting]["loss"][f"{v}:none"], S[setting]["loss"][f"{v}:loss"]
+            dev = max(abs((a[c] or 0) - (b[c] or 0)) for c in CLASSES)
+            cells.append(f"{' / '.join(f'{b[c]:.2f}' for c in CLASSES)} vs {' / '.join(f'{a[c]:.2f}' for c in CLASSES)}"
+                         f" (dev {dev:.2f}), falls {b['falls']}")
+        rows.append(_row(f"10 % loss {v:.2f} m/s: wave / tetrapod / tripod, with vs without", cells,
+                         "within 0.10, no fall"))
+    phase = _phase_runs(args, args.out)
+    res["phase_clocks"] = {s: phase[s]["clocks"] for s in phase}
+    _figure(phase, {s: (S[s]["gait_speed"] or {}).get("speeds") for s in SETTINGS}, args.out / "timing.png")
+    table = common.md_table(["measure", "lockstep", "realistic", "stress", "goal"], rows)
+    if res["missing"]:
+        table += "\nNot measured: " + ", ".join(res["missing"]) + ".\n"
+    common.write(args.out, NAME, res, table, t0)
+    return 0
+
+
+def _mm(v):
+    return None if v is None else 1000.0 * v
+
+
+def _phase_dev(d: dict, ref: dict):
+    """The largest circular difference of the mean phases (every pair of experiment 2)."""
+    worst = None
+    for pair, e in (ref.get("phases") or {}).items():
+        a, b = (d.get("phases") or {}).get(pair, {}).get("mean"), e.get("mean")
+        if a is None or b is None:
+            continue
+        x = (a - b) % 1.0
+        x = min(x, 1.0 - x)
+        worst = x if worst is None else max(worst, x)
+    return worst
+
+
+if __name__ == "__main__":
+    sys.exit(main())
