@@ -187,3 +187,43 @@ def test_the_same_seed_gives_the_same_can_log_and_another_seed_another(tmp_path)
     _, c = _run(tmp_path, "c", seed=3)
     assert a.read_bytes() == b.read_bytes()
     assert a.read_bytes() != c.read_bytes()
+
+
+# -- faults on the bus in time -----------------------------------------------------------------
+
+def _frames(log: Path) -> list[tuple[float, int]]:
+    return [(m.timestamp, m.arbitration_id) for m in can.LogReader(str(log))]
+
+
+def test_a_burst_holds_the_timed_bus_and_the_newest_states_go_out_after_it(tmp_path):
+    sc = scenario.from_dict({"duration_s": 1.5, "output": {"video": False},
+                             "fault": [{"kind": "burst", "t_s": 0.5, "duration_s": 0.2}]})
+    s = run_scenario(sc, tmp_path / "burst", pictures=False)
+    stamps = [t for t, _ in _frames(tmp_path / "burst" / "can.log")]
+    assert not [t for t in stamps if 0.5 + 0.0003 < t < 0.7], "a frame ended during the burst"
+    after = [t for t in stamps if 0.7 <= t < 0.71]
+    assert len(after) >= 6  # every leg's waiting LEG_STATE right after it (one per mailbox id)
+    assert s["faults"]["bus"]["superseded"] > 0
+
+
+def test_loss_on_the_timed_bus_loses_frames_at_the_receivers_only(tmp_path):
+    sc = scenario.from_dict({"duration_s": 1.0, "output": {"video": False}, "fault_seed": 3,
+                             "fault": [{"kind": "loss", "p": 0.3, "leg": "R2"}]})
+    s = run_scenario(sc, tmp_path / "loss", pictures=False)
+    nodes = s["faults"]["nodes"]
+    assert nodes["R2"]["lost"] > 100 and all(nodes[leg]["lost"] == 0 for leg in ("L1", "L2", "R1"))
+    clean = run_scenario(scenario.from_dict({"duration_s": 1.0, "output": {"video": False}}),
+                         tmp_path / "clean", pictures=False)
+    # the sniffer is a perfect listener: the log has every frame; what changes is what R2 did
+    assert abs(s["frames_on_bus"] - clean["frames_on_bus"]) < 20
+
+
+def test_bus_off_on_the_timed_bus_silences_the_sender_until_it_recovers(tmp_path):
+    sc = scenario.from_dict({"duration_s": 2.0, "output": {"video": False},
+                             "fault": [{"kind": "bus_off", "leg": "R2", "t_s": 0.5, "duration_s": 0.8}]})
+    s = run_scenario(sc, tmp_path / "off", pictures=False)
+    r2 = [t for t, i in _frames(tmp_path / "off" / "can.log") if i == 0x25]
+    gap = max(b - a for a, b in zip(r2, r2[1:]))
+    assert 0.75 < gap < 0.85, gap
+    assert s["faults"]["nodes"]["R2"]["bus_off_events"] == 1
+    assert s["faults"]["nodes"]["R2"]["error_frames"] == 32  # 256 / 8
