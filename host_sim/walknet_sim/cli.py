@@ -70,10 +70,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
-    data: dict = {}
-    if args.scenario is not None:
-        sc = scenario_mod.load(args.scenario)
-        data = sc.to_dict()
+    """The scenario file as its author wrote it (not a Scenario with every default filled in:
+    a [[fault]] takes only the keys of its kind), the flags set over it, validated once."""
+    data: dict = scenario_mod.read_file(args.scenario) if args.scenario is not None else {}
     overrides = {
         ("speed_mps",): args.speed,
         ("duration_s",): args.duration,
@@ -84,6 +83,7 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         ("bus", "interface"): args.bus_interface,
         ("firmware", "backend"): args.firmware,
         ("bus", "channel"): args.bus_channel,
+        ("output", "video"): False if args.no_video else None,
     }
     for path, value in overrides.items():
         if value is None:
@@ -91,13 +91,15 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         d = data
         for key in path[:-1]:
             d = d.setdefault(key, {})
+            if not isinstance(d, dict):
+                raise scenario_mod.ScenarioError(f"scenario key '{key}': expected a table, got {d!r}")
         d[path[-1]] = value
-    if args.no_video:
-        data.setdefault("output", {})["video"] = False
     if args.fault:  # after the scenario file's own faults
         from . import faults
 
-        data["fault"] = list(data.get("fault", [])) + [faults.parse_cli(s) for s in args.fault]
+        own = data.get("fault", [])
+        extra = [faults.parse_cli(s) for s in args.fault]
+        data["fault"] = own + extra if isinstance(own, list) else own  # not a list: from_dict says so
     return scenario_mod.from_dict(data)
 
 

@@ -50,6 +50,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
 from __future__ import annotations
 
 import copy
+import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -152,9 +153,16 @@ class Scenario:
     controller: dict[str, Any] = field(default_factory=dict)  # controller.py: wn_config_t fields
 
     def to_dict(self) -> dict[str, Any]:
+        """Every key with its value, defaults filled in, as from_dict() takes it back: the
+        same Scenario (scenario.json of a run directory; a [[fault]] lists only the keys its
+        kind takes)."""
         from dataclasses import asdict
 
-        return asdict(self)
+        from . import faults
+
+        d = asdict(self)
+        d["fault"] = faults.to_tables(self.fault)
+        return d
 
 
 _TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "sensors": Sensors, "bus": Bus,
@@ -242,11 +250,37 @@ def read_toml(path: str | Path, what: str = "scenario", error: type = ScenarioEr
         raise error(f"{what} file not found: {path}") from None
     except tomllib.TOMLDecodeError as e:
         raise error(f"{what} file {path}: {e}") from None
+    except UnicodeDecodeError:
+        raise error(f"{what} file {path}: not a text file") from None
+    except OSError as e:  # a directory, no permission, ...
+        raise error(f"{what} file {path}: {e.strerror or e}") from None
+
+
+def read_file(path: str | Path) -> dict[str, Any]:
+    """A scenario file as a dict: TOML, or JSON for a name ending in .json (the scenario.json
+    of a run directory, which runs the same scenario again)."""
+    path = Path(path)
+    if path.suffix.lower() != ".json":
+        return read_toml(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"scenario file {path}: not a text file") from None
+    except OSError as e:
+        raise ScenarioError(f"scenario file {path}: {e.strerror or e}") from None
+    except json.JSONDecodeError as e:
+        raise ScenarioError(f"scenario file {path}: {e}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario file {path}: expected a JSON object of scenario keys")
+    return data
 
 
 def load(path: str | Path) -> Scenario:
-    """Read a TOML scenario file; a syntax error or a bad key raises ScenarioError."""
-    return from_dict(read_toml(path))
+    """Read a scenario file (TOML, or JSON: read_file); a syntax error or a bad key raises
+    ScenarioError."""
+    return from_dict(read_file(path))
 
 
 def validate(sc: Scenario) -> None:
