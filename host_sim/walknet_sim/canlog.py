@@ -27,6 +27,7 @@ import numpy as np
 
 from . import analysis, protocol
 from .analysis import GaitSeries, TIME_DECIMALS
+from .errors import InputError
 from .recorder import LEGS
 
 _LINE = re.compile(
@@ -39,6 +40,14 @@ EXACT = 1e-9
 POS_TOL_M = 2e-3       # firmware's foot estimate vs the plant's, plus 0.1 mm quantisation
 SPEED_REL_TOL = 0.02
 SPEED_ABS_TOL = 1e-3
+
+
+class LogError(InputError):
+    """A run directory, log or trace that cannot be analysed; the message names the file."""
+
+
+class NoLegStateError(ValueError):
+    """A log without a single LEG_STATE frame: there is no gait in it."""
 
 
 @dataclass
@@ -218,7 +227,7 @@ def decode_log(frames: Iterable[Frame], stats: LogStats, db=None,
     stats.alive_gaps = gaps
     cols = {k: np.asarray(v, dtype=str if k == "leg" else float) for k, v in rows.items()}
     if cols["t_s"].size == 0:
-        raise ValueError("no LEG_STATE frames in the log")
+        raise NoLegStateError("no LEG_STATE frames in the log")
     series = analysis.series_from_columns(cols)
     stats.frames_ticks = series.n
     tstd = analysis._ffill(analysis.leg_matrix(*analysis._grid(cols["t_s"], cols["leg"])[1:],
@@ -408,17 +417,45 @@ def analyze_run(run_dir: str | Path, dbc_path=None, pos_tol_m: float = POS_TOL_M
     Both are measured over the ticks they have in common, after aligning the log to the trace
     by the lag (at most 3 ticks) that makes their swing series agree best."""
     d = Path(run_dir)
+    if not d.exists():
+        raise LogError(f"no such run directory: {d}")
+    if not d.is_dir():
+        raise LogError(f"{d} is a file, not a run directory (give the directory that holds can.log)")
+    log_path = d / "can.log"
+    if not log_path.is_file():
+        raise LogError(f"{d} has no can.log: not a run directory")
     period = None
     robot = d / "robot.json"
     if robot.exists():
-        period = json.loads(robot.read_text()).get("control_period_s")
-    log = load_log(d / "can.log", dbc_path, period)
+        try:
+            period = json.loads(robot.read_text()).get("control_period_s")
+        except (OSError, UnicodeDecodeError, ValueError, AttributeError) as e:
+            raise LogError(f"{robot}: not the robot.json of a run ({type(e).__name__}: {e})") from None
+        if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period < math.inf:
+            raise LogError(f"{robot}: control_period_s is not a positive number, got {period!r}")
+    frames, stats = read_log(log_path)
+    if not frames:
+        if not stats.malformed:
+            raise LogError(f"{log_path} has no data frame to analyse"
+                           + (f" (only {stats.remote} remote frames)" if stats.remote else ": it is empty"))
+        raise LogError(f"{log_path}: none of its {stats.lines} lines is a candump -L frame "
+                       f"(first bad line {stats.malformed_lines[0]})")
+    try:
+        log = decode_log(frames, stats, load_dbc(dbc_path), period)
+    except NoLegStateError:
+        raise LogError(f"{log_path}: no LEG_STATE frame among its {len(frames)} frames "
+                       "(not a log of the walking legs)") from None
     report: dict[str, Any] = {"run_dir": str(d), "can_metrics": metrics_from_log(log)}
     trace_path = d / "trace.csv"
     if not trace_path.exists():
         report.update(agree=None, comparison=None, trace_metrics=None)
         return report
-    trace = analysis.as_series(trace_path)
+    try:
+        trace = analysis.as_series(trace_path)
+        if trace.n == 0:
+            raise ValueError("no ticks")
+    except Exception as e:  # noqa: BLE001  (a cut or foreign file: whatever its reader raises)
+        raise LogError(f"{trace_path}: not a readable trace ({type(e).__name__}: {e})") from None
     lag, mism = best_lag(log.series, trace)
     can_s, tr_s = aligned(log.series, trace, lag)
     can_m = analysis.metrics_from_series(can_s)
@@ -476,7 +513,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if len(args) != 1:
         print("usage: python -m walknet_sim.canlog RUN_DIR [-v]", file=sys.stderr)
         return 2
-    rep = analyze_run(args[0])
+    try:
+        rep = analyze_run(args[0])
+    except LogError as e:
+        print(f"walknet_sim.canlog: {e}", file=sys.stderr)
+        return 2
     print(format_report(rep, verbose))
     return 0 if rep["agree"] in (True, None) else 1
 

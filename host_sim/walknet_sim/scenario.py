@@ -6,6 +6,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
 
     speed_mps = 0.12          # central velocity command v, m/s
     duration_s = 20.0         # simulated time, s
+    walk = true               # BODY_COMMAND WALK: false = stand (the speed is not used)
     [terrain]
     kind = "flat"             # flat | irregular | obstacle | step
     seed = 1                  # irregular: bump placement
@@ -51,11 +52,13 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import InputError
 from .geometry import LEG_NAMES as LEGS
 
 SPEED_MAX_MPS = 2.0
@@ -63,7 +66,7 @@ SPEED_MAX_MPS = 2.0
 CONTROL_PERIOD_S = 0.01
 """The firmware's control period (wn_config_t.movement.control_period_ms): the shortest run."""
 
-FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
+FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "walk": "--stand", "terrain.kind": "--terrain",
          "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
          "bus.interface": "--bus-interface", "firmware.backend": "--firmware", "bus.channel": "--bus-channel"}
 """The command-line flag that sets each scenario key, so that an error can name both."""
@@ -74,7 +77,7 @@ tripod stand of earlier versions puts the legs where a tripod gait has them)."""
 SIDES = ("left", "right", "both")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError, ValueError):
     """A scenario that cannot be run; the message names the offending key."""
 
 
@@ -140,6 +143,7 @@ class Output:
 class Scenario:
     speed_mps: float = 0.12
     duration_s: float = 20.0
+    walk: bool = True  # BODY_COMMAND's WALK: False = stand
     terrain: Terrain = field(default_factory=Terrain)
     start: Start = field(default_factory=Start)
     physics: Physics = field(default_factory=Physics)
@@ -174,6 +178,8 @@ def _check_type(key: str, value: Any, expected: Any) -> Any:
     if expected is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"scenario key '{key}': expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ScenarioError(f"scenario key '{key}': expected a finite number, got {value!r}")
         return float(value)
     if expected is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -229,12 +235,14 @@ def from_dict(data: dict[str, Any]) -> Scenario:
             sc.fault_seed = _check_type(key, value, int)
         elif key in ("speed_mps", "duration_s"):
             setattr(sc, key, _check_type(key, value, float))
+        elif key == "walk":
+            sc.walk = _check_type(key, value, bool)
         elif key == "controller":
             from . import controller  # imports the firmware binding only when a table is given
 
             sc.controller = controller.normalise(value)
         else:
-            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", "fault",
+            known = ", ".join(sorted(["speed_mps", "duration_s", "walk", "perturbation", "controller", "fault",
                                       "fault_seed", *_TABLES]))
             raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
     validate(sc)
@@ -314,11 +322,22 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError("scenario key 'output.settle_s': from 0 to less than duration_s")
     if not 1 <= sc.physics.substeps <= 16:
         raise ScenarioError("scenario key 'physics.substeps': from 1 to 16")
+    for key, seed in (("terrain.seed", sc.terrain.seed), ("start.seed", sc.start.seed),
+                      ("sensors.seed", sc.sensors.seed), ("fault_seed", sc.fault_seed)):
+        if seed < 0:
+            raise ScenarioError(f"scenario key '{key}': a seed is 0 or more, got {seed}")
+    w0, w1 = sc.output.frames_window_s
+    if (w0, w1) != (0.0, 0.0) and not 0.0 <= w0 < w1 <= sc.duration_s:
+        raise ScenarioError(f"scenario key 'output.frames_window_s': [start, end] with 0 <= start < end <= "
+                            f"duration_s ({sc.duration_s:g} s), or [0, 0] for the automatic window, got [{w0:g}, {w1:g}]")
     for i, p in enumerate(sc.perturbation):
         if p.leg not in LEGS:
             raise ScenarioError(f"scenario key 'perturbation[{i}].leg': one of {', '.join(LEGS)}, got {p.leg!r}")
         if p.duration_s <= 0.0 or p.t_s < 0.0:
             raise ScenarioError(f"scenario key 'perturbation[{i}]': t_s >= 0 and duration_s > 0")
+        if p.t_s >= sc.duration_s:
+            raise ScenarioError(f"scenario key 'perturbation[{i}].t_s': {p.t_s:g} s is not inside the run "
+                                f"({sc.duration_s:g} s)")
     if sc.fault:
         from . import faults
 

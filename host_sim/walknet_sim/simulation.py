@@ -17,22 +17,23 @@ from __future__ import annotations
 
 import gc
 import json
+import signal
 import time
 import traceback
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
-from . import analysis, canlog, controller, plots, recorder, recovery
+from . import analysis, canlog, controller, errors, plots, recorder, recovery
 from .bus import LegNetwork
 from .firmware import LEGS, Firmware
 from .geometry import BodyGeometry, LegGeometry, RobotGeometry
 from .plant import PhysicsParams, Plant
 from .scenario import Scenario, ScenarioError
 from .start import start_postures
-from .terrain import Flat, Irregular, Obstacle, Step, Terrain
+from .terrain import X_MAX, Flat, Irregular, Obstacle, Step, Terrain
 
 
 TRACE_FLUSH_TICKS = 100
@@ -140,7 +141,7 @@ class Run:
         # What the run is, written before it starts, so a crash cannot lose it.
         (self.out / "robot.json").write_text(json.dumps(_robot_json(self.geometry, self.period_s),
                                                         indent=2, sort_keys=True) + "\n")
-        reach = max(1.0, 1.3 * sc.speed_mps * sc.duration_s + 0.6)
+        reach = min(max(1.0, 1.3 * sc.speed_mps * sc.duration_s + 0.6), X_MAX)  # where the tracks end
         (self.out / "terrain.json").write_text(json.dumps(_terrain_json(self.terrain, -0.6, reach)) + "\n")
         (self.out / "scenario.json").write_text(json.dumps(sc.to_dict(), indent=2, sort_keys=True) + "\n")
 
@@ -181,7 +182,7 @@ class Run:
                     now_ms = k * self.period_ms
                     q = plant.joint_angles()
                     q16 = np.rint(q * 65536.0).astype(np.int64).tolist()  # the sensors' Q16
-                    net.tick_q16(now_ms, q16, plant.ground_contact().tolist(), walk=True,
+                    net.tick_q16(now_ms, q16, plant.ground_contact().tolist(), walk=sc.walk,
                                  speed=sc.speed_mps)
                     # the output records (wn_host_out_t words, named by fw.out_fields)
                     out = np.array([nb.out for nb in nodebuses], dtype=np.float64)
@@ -309,20 +310,91 @@ class Run:
         return summary
 
 
-def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: bool = True) -> dict:
+RUN_FILES = ("summary.json", "trace.csv", "can.log", "robot.json", "terrain.json", "scenario.json",
+             "gait.png", "positions.png", "frames.png", "walk.gif", "walk.mp4")
+"""Every file a run writes into its directory (and removes first, so a directory holds one run)."""
+INTERRUPTED = "interrupted"
+"""The error of a run stopped by Ctrl-C (Run.run)."""
+TERMINATED = "terminated (SIGTERM)"
+"""The error of a run stopped by SIGTERM."""
+SPEED_TOLERANCE_MPS = 5e-5
+"""Half of BODY_COMMAND's SPEED step (0.1 mm/s): closer than that, a command is at the edge
+of the range (the firmware's Q16 limits are a little inside 0.03 and 0.25), not out of it."""
+
+
+def command_warnings(sc: Scenario, speed_range: tuple[float, float]) -> list[str]:
+    """What the legs will do other than what the scenario commands: a walking speed outside
+    the range the gait is made for (the firmware clips it to that range, Firmware.speed_range),
+    a walk longer than the terrain."""
+    if not sc.walk:
+        return []
+    lo, hi = speed_range
+    out = []
+    v = sc.speed_mps
+    if v < lo - SPEED_TOLERANCE_MPS or v > hi + SPEED_TOLERANCE_MPS:
+        clipped = lo if v < lo else hi
+        out.append(f"speed_mps {v:g} is {'below' if v < lo else 'above'} the range the gait is made for "
+                   f"({lo:.2f}..{hi:.2f} m/s): the legs walk at {clipped:.2f} m/s"
+                   + (" (walk = false or --stand: stand still)" if v < lo else ""))
+        v = clipped
+    if v * sc.duration_s > X_MAX:
+        out.append(f"the terrain ends at x = {X_MAX:g} m: at {v:.2f} m/s the walk reaches it after about "
+                   f"{X_MAX / v:.0f} s of the {sc.duration_s:g} s run")
+    return out
+
+
+def clear_run_dir(out_dir: Path) -> None:
+    """Remove what an earlier run left in out_dir (RUN_FILES; nothing else), so that the
+    directory never shows an old run's picture as this run's."""
+    for name in RUN_FILES:
+        try:
+            (Path(out_dir) / name).unlink()
+        except FileNotFoundError:
+            pass
+
+
+def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: bool = True,
+                 notify: Optional[Callable[[str], None]] = None) -> dict:
+    """Run a scenario into out_dir (the files of an earlier run there removed first) and
+    draw its pictures; returns the summary (summary.json). notify(message) hears the warnings
+    (summary["warnings"]) as they arise and what happens after an interrupt."""
     out_dir = Path(out_dir)
+    say = notify or (lambda _m: None)
+    clear_run_dir(out_dir)
     r = Run(sc, out_dir)
+    warnings = command_warnings(sc, r.fw.speed_range())
+    for w in warnings:
+        say(f"warning: {w}")
     try:
         summary = r.run(progress=progress)
     finally:
         r.plant.close()
+    if summary["error"] == INTERRUPTED and errors.stopped_by() == signal.SIGTERM:
+        summary["error"] = TERMINATED
+    summary["walk"] = sc.walk
+    summary["warnings"] = warnings
+    recorder.write_summary(out_dir / "summary.json", summary)
     if pictures and summary["sim_time_s"] >= 0.02:  # two ticks: something to draw
         w = sc.output.frames_window_s
         window = (w[0], w[1]) if w[1] > w[0] else None
-        try:
-            plots.make_all(out_dir, video=sc.output.video, frames_window=window)
-        except Exception as e:  # the data are written; a picture that fails must not hide them
-            summary["error"] = summary["error"] or f"pictures failed: {type(e).__name__}: {e}"
+        skipped = None
+        if summary["error"] == TERMINATED:  # a batch system's stop: be done before its kill
+            skipped = "pictures not drawn: the run was terminated (SIGTERM)"
+        else:
+            if summary["error"] == INTERRUPTED:
+                say(f"interrupted at {summary['sim_time_s']:.2f} s; the data are written; drawing the pictures "
+                    "of what ran (Ctrl-C again skips them)")
+            try:
+                plots.make_all(out_dir, video=sc.output.video, frames_window=window)
+            except KeyboardInterrupt:
+                skipped = ("pictures " + ("terminated (SIGTERM)" if errors.stopped_by() == signal.SIGTERM
+                                          else "interrupted") + " while they were drawn: only those in the "
+                           "run directory were finished")
+            except Exception as e:  # the data are written; a picture that fails must not hide them
+                skipped = f"pictures failed: {type(e).__name__}: {' '.join(str(e).split())}"
+        if skipped:
+            warnings.append(skipped)
+            say(f"warning: {skipped}")
             recorder.write_summary(out_dir / "summary.json", summary)
     return summary
 
@@ -330,7 +402,12 @@ def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: 
 def analyze_run(run_dir: Path) -> dict:
     report = canlog.analyze_run(run_dir)
     print(canlog.format_report(report))
-    return {"agree": report["agree"], "lag_ticks": report.get("lag_ticks"),
+    run_error = None
+    try:  # a run that failed or was stopped: its logs end early, and the verdict says so
+        run_error = json.loads((Path(run_dir) / "summary.json").read_text()).get("error")
+    except (OSError, ValueError, AttributeError):
+        pass
+    return {"agree": report["agree"], "lag_ticks": report.get("lag_ticks"), "run_error": run_error,
             "common_ticks": report.get("common_ticks"),
             "disagreements": [k for k, v in (report.get("comparison") or {}).get("metrics", {}).items()
                               if isinstance(v, dict) and not v.get("agree", True)]}

@@ -58,6 +58,8 @@ RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
 FIRST_COLUMNS = ("run_id", "error", "wall_time_s", "firmware")
 SKIPPED_METRICS = ("speed_range_mps",)  # the same for every run: the firmware's constant
+SCHEDULER_TIMEOUT_S = 10.0
+"""How long a sweep waits for a Dask scheduler (--scheduler) to answer."""
 WRITE_EVERY_S = 10.0
 """The tables are rewritten at most this often while runs finish, and at the end."""
 
@@ -305,7 +307,16 @@ def read_rows(out_dir: Path) -> list[dict]:
         return []
     import pyarrow.parquet as pq
 
-    rows = pq.read_table(path).to_pylist()
+    try:
+        rows = pq.read_table(path).to_pylist()
+    except Exception as e:  # noqa: BLE001  (pyarrow: ArrowInvalid, OSError, ... for a damaged file)
+        csv_path = path.with_name(RESULTS_CSV)
+        kept = (f"{csv_path} is intact (nothing was run or written)" if csv_path.exists()
+                else f"there is no {RESULTS_CSV} beside it")
+        raise SweepError(f"{path} cannot be read ({type(e).__name__}: {' '.join(str(e).split())}); {kept}: "
+                         f"move {RESULTS_PARQUET} away to start a new table in {path.parent}") from None
+    if rows and "run_id" not in rows[0]:
+        raise SweepError(f"{path} is not a sweep's table (no run_id column)")
     for r in rows:  # parquet gives NaN-free None already; drop columns a row never had
         for k in [k for k, v in r.items() if v is None and k not in FIRST_COLUMNS]:
             del r[k]
@@ -379,16 +390,32 @@ def _result(fut, rid: str, settings: dict) -> dict:
         return dict(settings, run_id=rid, error=f"worker failed: {type(e).__name__}: {e}")
 
 
-def _dask(todo, workers: int, scheduler: Optional[str], keep_dir: Optional[str]) -> Iterable[dict]:
-    from distributed import Client, LocalCluster, as_completed
+def _dask_client(workers: int, scheduler: Optional[str], timeout_s: float):
+    """A client of the cluster at `scheduler`, or of a LocalCluster of `workers` processes
+    (then also that cluster, to close); an unreachable scheduler is a SweepError after timeout_s."""
+    from distributed import Client, LocalCluster
 
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
+    if not scheduler:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None)
-        client = Client(cluster)
+        return Client(cluster), cluster
+    import logging
+
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)  # the one line below says it, not distributed's log
+    try:
+        return Client(scheduler, timeout=timeout_s), None
+    except Exception as e:  # noqa: BLE001  (OSError for a timeout, ValueError for an address, ...)
+        raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered within {timeout_s:g} s "
+                         f"({type(e).__name__}: {' '.join(str(e).split())})") from None
+    finally:
+        quiet.setLevel(level)
+
+
+def _dask(todo, client, cluster, keep_dir: Optional[str]) -> Iterable[dict]:
+    from distributed import as_completed
+
     try:
         futures = {client.submit(run_one, rid, s, d, keep_dir, key=f"walknet-run-{rid}", pure=False): (rid, s)
                    for rid, s, d in todo}
@@ -402,10 +429,15 @@ def _dask(todo, workers: int, scheduler: Optional[str], keep_dir: Optional[str])
 
 def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine: str = "local",
               scheduler: Optional[str] = None, keep_runs: bool = False, retry_failed: bool = False,
-              progress: bool = True) -> list[dict]:
+              progress: bool = True, scheduler_timeout_s: float = SCHEDULER_TIMEOUT_S) -> list[dict]:
     """Run what is not yet in DIR's table; returns every row of the table afterwards."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise SweepError(f"--out {out_dir}: a file, not a directory")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SweepError(f"--out {out_dir}: cannot create the directory: {e.strerror or e}") from None
     workers = workers or os.cpu_count() or 1
     if engine not in ("local", "dask"):
         raise SweepError(f"--engine: local or dask, got {engine!r}")
@@ -421,6 +453,11 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
          # a running cluster has the workers it has: --workers does not size it
          "workers": None if scheduler else workers, "scheduler": scheduler}, indent=2, sort_keys=True) + "\n")
     keep_dir = str((out_dir / "runs").resolve()) if keep_runs else None
+    # a scheduler that does not answer is refused before the progress bar is drawn
+    if engine == "local":
+        results = _local(todo, workers, keep_dir)
+    else:
+        results = _dask(todo, *_dask_client(workers, scheduler, scheduler_timeout_s), keep_dir)
     bar = None
     if progress and todo:
         try:
@@ -428,7 +465,6 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: Optional[int] = None, engine
             bar = tqdm(total=len(todo), unit="run", desc="walknet-sim sweep")
         except ImportError:
             bar = None
-    results = _local(todo, workers, keep_dir) if engine == "local" else _dask(todo, workers, scheduler, keep_dir)
     t0 = time.perf_counter()
     written = t0
     try:

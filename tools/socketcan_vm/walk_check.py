@@ -25,7 +25,7 @@ _RES = Path(os.environ.get("RESULTS", "/dev/shm/results"))
 _IFACE = os.environ.get("WALKNET_CAN_IFACE", "vcan0")
 CANDUMP = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", _IFACE], stdout=open(_RES / "candump.log", "w"))
 SNIFF = subprocess.Popen([str(Path(os.environ["WALKNET_ROOT"]) / ".venv" / "bin" / "walknet-sim"), "sniff",
-                          "--interface", "socketcan", "--channel", _IFACE, "--timeout", "2"],
+                          "--interface", "socketcan", "--channel", _IFACE, "--idle", "2"],
                          stdout=open(_RES / "sniff.txt", "w"), stderr=open(_RES / "sniff.err", "w"))
 
 from walknet_sim.bus import BodyNode  # noqa: E402
