@@ -78,7 +78,7 @@ def test_an_example_runs_and_sweeps(tmp_path, text, capsys):
     err = capsys.readouterr().err
     assert rc == 0, err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["error"] is None and not summary.get("warnings"), summary.get("warnings")
+    assert summary["error"] is None and summary["warnings"] == [], summary["warnings"]
     assert (out / "gait.png").exists()
     # scenario.json of the run is a scenario file of the same run
     as_run = sc.to_dict()
