@@ -97,7 +97,8 @@ def _parser() -> argparse.ArgumentParser:
 
     sn = sub.add_parser("sniff", help="decode frames with the DBC from a bus or a log file", epilog=EPILOG["sniff"])
     src = sn.add_mutually_exclusive_group()
-    src.add_argument("--log", type=Path, help="a candump -L, .asc or .blf log file")
+    src.add_argument("--log", type=Path, help="a log file python-can reads, by its suffix: .log (candump -L), "
+                     ".asc, .blf, .csv, .trc, ... (also .gz)")
     src.add_argument("--interface", help="python-can interface to listen on, one that crosses processes (e.g. socketcan)")
     sn.add_argument("--channel", default="walknet", help="bus channel (default walknet)")
     sn.add_argument("--count", type=int, default=0, help="stop after N frames (0 = never)")

@@ -123,11 +123,11 @@ def parse_table(item: Any, i: int) -> Fault:
     allowed = {"kind", "t_s", *required, *optional} | (set() if kind == "reset" else {"duration_s"})
     f = Fault(kind=kind)
     for key, v in item.items():
+        if v is None and key in _TYPES:  # null (the scenario.json of earlier versions): left out
+            continue
         if key not in allowed:
             raise ScenarioError(f"unknown scenario key '{where}.{key}' (known for kind '{kind}': "
                                 f"{', '.join(sorted(allowed))})")
-        if v is None:  # to_dict() writes unset keys as null: the same as leaving them out
-            continue
         setattr(f, key, _check_type(f"{where}.{key}", v, _TYPES[key]))
     for key in required:
         if getattr(f, key) is None:

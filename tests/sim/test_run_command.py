@@ -125,3 +125,17 @@ def test_windows_and_perturbations_inside_the_run_are_taken():
     assert sc.output.frames_window_s == [4.0, 5.0]
     assert scenario.from_dict(sc.to_dict()) == sc
     assert scenario.from_dict({"walk": False}).walk is False
+
+
+def test_a_scenario_json_of_an_earlier_version_runs_again(tmp_path, capsys):
+    """Earlier versions wrote every key of a [[fault]], the ones its kind does not take as null."""
+    old = scenario.from_dict({"duration_s": 1.0, "fault": [{"kind": "loss", "p": 0.1}]}).to_dict()
+    old["fault"] = [{"kind": "loss", "p": 0.1, "leg": None, "t_s": 0.0, "duration_s": None, "ticks": None,
+                     "rate_hz": None}]
+    del old["walk"]  # nor did they have walk
+    f = tmp_path / "scenario.json"
+    f.write_text(json.dumps(old))
+    rc, _, err = _run(capsys, "--scenario", str(f), "--no-pictures", "--out", str(tmp_path / "again"))
+    assert rc == 0, err
+    again = json.loads((tmp_path / "again" / "scenario.json").read_text())
+    assert again["fault"] == [{"kind": "loss", "p": 0.1, "t_s": 0.0}] and again["walk"] is True
