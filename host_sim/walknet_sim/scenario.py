@@ -6,6 +6,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
 
     speed_mps = 0.12          # central velocity command v, m/s
     duration_s = 20.0         # simulated time, s
+    walk = true               # BODY_COMMAND WALK: false = stand (the speed is not used)
     [terrain]
     kind = "flat"             # flat | irregular | obstacle | step
     seed = 1                  # irregular: bump placement
@@ -56,12 +57,15 @@ offending key named (ScenarioError), so a typo never silently runs the default.
 from __future__ import annotations
 
 import copy
+import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import timing as timing_mod
+from .errors import InputError
 from .geometry import LEG_NAMES as LEGS
 
 SPEED_MAX_MPS = 2.0
@@ -69,7 +73,7 @@ SPEED_MAX_MPS = 2.0
 CONTROL_PERIOD_S = 0.01
 """The firmware's control period (wn_config_t.movement.control_period_ms): the shortest run."""
 
-FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "terrain.kind": "--terrain",
+FLAGS = {"speed_mps": "--speed", "duration_s": "--duration", "walk": "--stand", "terrain.kind": "--terrain",
          "terrain.seed": "--terrain-seed", "start.mode": "--start", "start.seed": "--start-seed",
          "bus.interface": "--bus-interface", "firmware.backend": "--firmware", "bus.channel": "--bus-channel",
          "timing.mode": "--timing", "timing.seed": "--timing-seed", "timing.drift_ppm": "--drift-ppm",
@@ -82,7 +86,7 @@ tripod stand of earlier versions puts the legs where a tripod gait has them)."""
 SIDES = ("left", "right", "both")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError, ValueError):
     """A scenario that cannot be run; the message names the offending key."""
 
 
@@ -151,6 +155,7 @@ class Output:
 class Scenario:
     speed_mps: float = 0.12
     duration_s: float = 20.0
+    walk: bool = True  # BODY_COMMAND's WALK: False = stand
     terrain: Terrain = field(default_factory=Terrain)
     start: Start = field(default_factory=Start)
     physics: Physics = field(default_factory=Physics)
@@ -165,9 +170,16 @@ class Scenario:
     controller: dict[str, Any] = field(default_factory=dict)  # controller.py: wn_config_t fields
 
     def to_dict(self) -> dict[str, Any]:
+        """Every key with its value, defaults filled in, as from_dict() takes it back: the
+        same Scenario (scenario.json of a run directory; a [[fault]] lists only the keys its
+        kind takes)."""
         from dataclasses import asdict
 
-        return asdict(self)
+        from . import faults
+
+        d = asdict(self)
+        d["fault"] = faults.to_tables(self.fault)
+        return d
 
 
 _TABLES = {"terrain": Terrain, "start": Start, "physics": Physics, "sensors": Sensors, "bus": Bus,
@@ -179,6 +191,8 @@ def _check_type(key: str, value: Any, expected: Any) -> Any:
     if expected is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"scenario key '{key}': expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ScenarioError(f"scenario key '{key}': expected a finite number, got {value!r}")
         return float(value)
     if expected is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -239,12 +253,14 @@ def from_dict(data: dict[str, Any]) -> Scenario:
             sc.fault_seed = _check_type(key, value, int)
         elif key in ("speed_mps", "duration_s"):
             setattr(sc, key, _check_type(key, value, float))
+        elif key == "walk":
+            sc.walk = _check_type(key, value, bool)
         elif key == "controller":
             from . import controller  # imports the firmware binding only when a table is given
 
             sc.controller = controller.normalise(value)
         else:
-            known = ", ".join(sorted(["speed_mps", "duration_s", "perturbation", "controller", "fault",
+            known = ", ".join(sorted(["speed_mps", "duration_s", "walk", "perturbation", "controller", "fault",
                                       "fault_seed", "timing", *_TABLES]))
             raise ScenarioError(f"unknown scenario key '{key}' (known: {known})")
     validate(sc)
@@ -260,11 +276,37 @@ def read_toml(path: str | Path, what: str = "scenario", error: type = ScenarioEr
         raise error(f"{what} file not found: {path}") from None
     except tomllib.TOMLDecodeError as e:
         raise error(f"{what} file {path}: {e}") from None
+    except UnicodeDecodeError:
+        raise error(f"{what} file {path}: not a text file") from None
+    except OSError as e:  # a directory, no permission, ...
+        raise error(f"{what} file {path}: {e.strerror or e}") from None
+
+
+def read_file(path: str | Path) -> dict[str, Any]:
+    """A scenario file as a dict: TOML, or JSON for a name ending in .json (the scenario.json
+    of a run directory, which runs the same scenario again)."""
+    path = Path(path)
+    if path.suffix.lower() != ".json":
+        return read_toml(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"scenario file {path}: not a text file") from None
+    except OSError as e:
+        raise ScenarioError(f"scenario file {path}: {e.strerror or e}") from None
+    except json.JSONDecodeError as e:
+        raise ScenarioError(f"scenario file {path}: {e}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario file {path}: expected a JSON object of scenario keys")
+    return data
 
 
 def load(path: str | Path) -> Scenario:
-    """Read a TOML scenario file; a syntax error or a bad key raises ScenarioError."""
-    return from_dict(read_toml(path))
+    """Read a scenario file (TOML, or JSON: read_file); a syntax error or a bad key raises
+    ScenarioError."""
+    return from_dict(read_file(path))
 
 
 def validate(sc: Scenario) -> None:
@@ -313,11 +355,22 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError("scenario key 'output.settle_s': from 0 to less than duration_s")
     if not 1 <= sc.physics.substeps <= 16:
         raise ScenarioError("scenario key 'physics.substeps': from 1 to 16")
+    for key, seed in (("terrain.seed", sc.terrain.seed), ("start.seed", sc.start.seed),
+                      ("sensors.seed", sc.sensors.seed), ("fault_seed", sc.fault_seed)):
+        if seed < 0:
+            raise ScenarioError(f"scenario key '{key}': a seed is 0 or more, got {seed}")
+    w0, w1 = sc.output.frames_window_s
+    if (w0, w1) != (0.0, 0.0) and not 0.0 <= w0 < w1 <= sc.duration_s:
+        raise ScenarioError(f"scenario key 'output.frames_window_s': [start, end] with 0 <= start < end <= "
+                            f"duration_s ({sc.duration_s:g} s), or [0, 0] for the automatic window, got [{w0:g}, {w1:g}]")
     for i, p in enumerate(sc.perturbation):
         if p.leg not in LEGS:
             raise ScenarioError(f"scenario key 'perturbation[{i}].leg': one of {', '.join(LEGS)}, got {p.leg!r}")
         if p.duration_s <= 0.0 or p.t_s < 0.0:
             raise ScenarioError(f"scenario key 'perturbation[{i}]': t_s >= 0 and duration_s > 0")
+        if p.t_s >= sc.duration_s:
+            raise ScenarioError(f"scenario key 'perturbation[{i}].t_s': {p.t_s:g} s is not inside the run "
+                                f"({sc.duration_s:g} s)")
     if sc.fault:
         from . import faults
 
