@@ -1,7 +1,8 @@
 """walknet-sim: run, analyse and sniff the six-legged walker.
 
     walknet-sim run [--speed V] [--duration S] [--terrain KIND] [--terrain-seed N]
-                    [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR] [--no-video]
+                    [--start MODE] [--start-seed N] [--scenario FILE] [--out DIR]
+                    [--video gif|mp4|both | --no-video] [--no-pictures]
                     [--bus-interface NAME] [--bus-channel CH]
     walknet-sim sweep SWEEP.toml --out DIR [--workers N] [--engine local|dask] [--scheduler ADDR]
     walknet-sim analyze DIR
@@ -33,7 +34,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--start", choices=scenario_mod.START_MODES, help="start positions of the legs")
     run.add_argument("--start-seed", type=int, help="seed of the random start")
     run.add_argument("--out", type=Path, default=Path("out/run"), help="run directory (default out/run)")
-    run.add_argument("--no-video", action="store_true", help="skip walk.gif")
+    vid = run.add_mutually_exclusive_group()
+    vid.add_argument("--video", choices=scenario_mod.VIDEO_CHOICES,
+                     help="the animation: walk.gif (default), walk.mp4 (ffmpeg) or both (output.video)")
+    vid.add_argument("--no-video", action="store_true", help="no animation (output.video = false)")
     run.add_argument("--no-pictures", action="store_true",
                      help="skip gait.png, positions.png, frames.png and walk.gif (data files only)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -94,6 +98,8 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
         d[path[-1]] = value
     if args.no_video:
         data.setdefault("output", {})["video"] = False
+    elif args.video is not None:
+        data.setdefault("output", {})["video"] = args.video
     if args.fault:  # after the scenario file's own faults
         from . import faults
 

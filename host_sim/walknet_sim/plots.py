@@ -31,7 +31,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.collections import PolyCollection
-from matplotlib.patches import Patch, Polygon
+from matplotlib.patches import Patch, Polygon, Rectangle
 from matplotlib.transforms import Affine2D
 
 from . import analysis
@@ -145,47 +145,147 @@ def _perturbations(run: RunData) -> dict[str, list[tuple[float, float]]]:
     return out
 
 
+# How gait.png draws each kind of [[fault]] (docs/faults.md): a fill colour, a hatch and what
+# the kind does, so that the legend tells them apart. A reset is instantaneous: a marker.
+FAULT_STYLE = {
+    "loss": ("#8dd3c7", "....", "frames lost"),
+    "burst": ("#fdb462", "xxx", "bus carries nothing"),
+    "delay": ("#b3de69", "---", "frames late"),
+    "silent": ("#bebada", "///", "transmitter dead"),
+    "deaf": ("#ffffb3", "\\\\\\", "receiver dead"),
+    "babble": ("#fb8072", "+++", "bus flooded"),
+    "rogue": ("#d9d9d9", "ooo", "second board with its id"),
+    "bus_off": ("#80b1d3", "|||", "bus-off"),
+}
+RESET_COLOUR = "#7b1fa2"
+HELD_STYLE = ("#f4c7c3", "#c0392b", "///")
+
+
+@dataclass
+class FaultMarks:
+    """What gait.png draws of a run's faults over a time window (fault_marks)."""
+    whole_run: list[str]                                        # named in the title
+    spans: list[tuple[str, str, list[str], float, float]]       # (kind, label, legs, t, d)
+    resets: list[tuple[str, float]]                             # (leg, t)
+
+
+def _fault_tables(run_dir) -> list[dict]:
+    p = Path(run_dir) / "scenario.json" if run_dir is not None else None
+    if p is None or not p.exists():
+        return []
+    return list(json.loads(p.read_text()).get("fault", []))
+
+
+def fault_text(f: dict) -> str:
+    """A fault table in words: 'loss p=0.1 to every node', 'silent L1', 'babble 5000 Hz'."""
+    kind, leg = f["kind"], f.get("leg")
+    parts = [kind.replace("_", "-")]
+    if leg is not None and kind != "loss":
+        parts.append(leg)
+    if f.get("p") is not None:
+        parts.append(f"p={f['p']:g}")
+    if f.get("rate_hz") is not None:
+        parts.append(f"{f['rate_hz']:g} Hz")
+    if f.get("ticks") is not None:
+        parts.append(f"{f['ticks']} ticks")
+    if kind == "loss":
+        parts.append(f"to {leg}" if leg is not None else "to every node")
+    return " ".join(parts)
+
+
+def _fault_legs(f: dict) -> list[str]:
+    """The rows a fault marks: its leg's, or every leg for a bus-wide fault or one of the body
+    node (which the legs all depend on for the speed command)."""
+    leg = f.get("leg")
+    return [leg] if leg in LEGS else list(LEGS)
+
+
+def fault_marks(run: Any, t_lo: float, t_hi: float) -> FaultMarks:
+    """The run's faults (scenario.json) over [t_lo, t_hi]: a fault acting over the whole window
+    is named (whole_run; a leg's own is also a span on its row, one row is no clutter), a fault
+    of part of it is a span on the rows it concerns, a reset a marker on its leg's row."""
+    run_dir = run.run_dir if isinstance(run, RunData) else Path(run)
+    marks = FaultMarks([], [], [])
+    for f in _fault_tables(run_dir):
+        t = float(f.get("t_s") or 0.0)
+        if f["kind"] == "reset":
+            if t_lo - 1e-9 <= t <= t_hi + 1e-9:
+                marks.resets.append((f["leg"], t))
+            continue
+        d = f.get("duration_s")
+        end = t + float(d) if d is not None else math.inf
+        if end <= t_lo or t >= t_hi:
+            continue
+        legs = _fault_legs(f)
+        whole = t <= t_lo + 1e-9 and end >= t_hi - 1e-9
+        if whole:
+            marks.whole_run.append(fault_text(f))
+        if not whole or len(legs) == 1:
+            a, b = max(t, t_lo), min(end, t_hi)
+            marks.spans.append((f["kind"], fault_text(f), legs, a, b - a))
+    return marks
+
+
 def fault_windows(run: Any, end_s: float) -> dict[str, list[tuple[float, float]]]:
     """(start, duration) of every [[fault]] of the run (scenario.json, faults.py), by leg: a
     fault of one leg marks that leg, a bus-wide one (loss to all, burst, babble) or one of
     the body node marks every leg; a reset (instantaneous) is drawn one tick wide."""
     run_dir = run.run_dir if isinstance(run, RunData) else Path(run)
-    p = run_dir / "scenario.json" if run_dir is not None else None
     out: dict[str, list[tuple[float, float]]] = {leg: [] for leg in LEGS}
-    if p is None or not p.exists():
-        return out
-    for f in json.loads(p.read_text()).get("fault", []):
+    for f in _fault_tables(run_dir):
         t = float(f.get("t_s") or 0.0)
         d = f.get("duration_s")
         d = 0.01 if f["kind"] == "reset" else (float(d) if d is not None else max(end_s - t, 0.0))
-        leg = f.get("leg")
-        for name in ([leg] if leg in out else LEGS):
+        for name in _fault_legs(f):
             out[name].append((t, d))
     return out
 
 
 def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = None) -> Path:
-    """Footfall diagram (Fig 7): a black bar per return stroke, legs L1 L2 L3 R1 R2 R3."""
+    """gait.png: the footfall diagram (Fig 7), see gait_figure."""
+    run = load_run(run)
+    return _save(gait_figure(run, t0, t1), _out(run, path, "gait.png"))
+
+
+def gait_figure(run: Any, t0: float | None = None, t1: float | None = None) -> Figure:
+    """Footfall diagram (Fig 7): a black bar per return stroke, legs L1 L2 L3 R1 R2 R3; the
+    faults of the run (docs/faults.md) hatched by kind where they act, a reset as a marker, a
+    fault of the whole run named in the title; held legs (perturbations) hatched red."""
     run = load_run(run)
     s = run.series.window(t0, t1)
     m = run.metrics if (t0 is None and t1 is None) else analysis.metrics_from_series(s)
     span = float(s.t[-1] - s.t[0]) if s.n > 1 else 1.0
-    fig = Figure(figsize=(min(16.0, max(8.0, 0.5 * span + 4)), 4.2))
+    t_lo = float(s.t[0]) if s.n else 0.0
+    t_hi = float(s.t[-1]) + (s.dt if s.n > 1 else 0.0) if s.n else 0.0
+    fig = Figure(figsize=(min(16.0, max(8.0, 0.5 * span + 4)), 4.4))
     gs = fig.add_gridspec(2, 1, height_ratios=[6, 1], hspace=0.08)
     ax = fig.add_subplot(gs[0])
     axc = fig.add_subplot(gs[1], sharex=ax)
     held = _perturbations(run)
-    faulted = fault_windows(run, float(s.t[-1]) + (s.dt if s.n > 1 else 0.0) if s.n else 0.0)
+    marks = fault_marks(run, t_lo, t_hi)
+    row_y = {leg: len(LEGS) - 1 - row for row, leg in enumerate(LEGS)}
+    kinds_drawn: dict[str, list[str]] = {}
+    for kind, label, legs, a, d in marks.spans:  # where a fault of the bus or a board acted
+        fc, hatch, _what = FAULT_STYLE[kind]
+        for leg in legs:
+            ax.broken_barh([(a, d)], (row_y[leg] - 0.45, 0.9), facecolors=fc, edgecolors="0.35",
+                           hatch=hatch, lw=0.5, zorder=1)
+        kinds_drawn.setdefault(kind, [])
+        if label not in kinds_drawn[kind]:
+            kinds_drawn[kind].append(label)
+    for leg, (a, d) in ((leg, w) for leg, ws in held.items() for w in ws):
+        fc, ec, hatch = HELD_STYLE  # where the leg's servos were held (Fig 7a's interrupted leg)
+        ax.broken_barh([(a, d)], (row_y[leg] - 0.45, 0.9), facecolors=fc, edgecolors=ec,
+                       hatch=hatch, lw=0.6, zorder=1)
     for row, leg in enumerate(LEGS):
-        y = len(LEGS) - 1 - row
-        if faulted.get(leg):  # where a fault of the bus or of this leg's board acted (faults.py)
-            ax.broken_barh(faulted[leg], (y - 0.45, 0.9), facecolors="#cfe0f5", edgecolors="#2c6fbb",
-                           hatch="\\\\", lw=0.6)
-        if held.get(leg):  # where the leg's servos were held (Fig 7a's interrupted leg)
-            ax.broken_barh(held[leg], (y - 0.45, 0.9), facecolors="#f4c7c3", edgecolors="#c0392b",
-                           hatch="///", lw=0.6)
+        y = row_y[leg]
         bars = swing_intervals(s.t, s.swing[row])
-        ax.broken_barh(bars, (y - 0.32, 0.64), facecolors="black", edgecolors="none")
+        ax.broken_barh(bars, (y - 0.32, 0.64), facecolors="black", edgecolors="none", zorder=2)
+    for leg, t in marks.resets:  # a reset: the MCU restarts at one instant
+        y = row_y[leg]
+        ax.plot([t, t], [y - 0.48, y + 0.48], color=RESET_COLOUR, lw=2.0, zorder=3)
+        ax.plot([t], [y + 0.48], marker="v", ms=8, color=RESET_COLOUR, mec="white", mew=0.6,
+                zorder=4, clip_on=False)
     ax.set_yticks(range(len(LEGS)))
     ax.set_yticklabels(list(reversed(LEGS)))
     ax.set_ylim(-0.6, len(LEGS) - 0.4)
@@ -199,9 +299,11 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
     sp = _speed_text(run)
     if sp:
         title += f" - {sp}"
-    ax.set_title(f"{title}\n{_fractions_text(m)}"
-                 + (f"   tripod coordination strength {tcs:.2f}" if tcs is not None else ""),
-                 fontsize=10)
+    title += f"\n{_fractions_text(m)}" + (f"   tripod coordination strength {tcs:.2f}"
+                                           if tcs is not None else "")
+    if marks.whole_run:
+        title += "\nfault over the whole run: " + "; ".join(marks.whole_run)
+    ax.set_title(title, fontsize=10)
     # frame-wise gait class strip
     cls = analysis.gait_class_per_tick(s.swing)
     for ci, name in enumerate(GAIT_CLASSES):
@@ -209,19 +311,33 @@ def plot_gait(run: Any, path=None, t0: float | None = None, t1: float | None = N
                         facecolors=CLASS_COLOURS[name], edgecolors="none")
     axc.set_yticks([])
     axc.set_ylim(0, 1)
-    axc.set_xlim(s.t[0], s.t[-1] + (s.dt if s.n > 1 else 0.0))
+    axc.set_xlim(s.t[0], t_hi)
     axc.set_xlabel("time (s)")
     handles = [Patch(color=CLASS_COLOURS[n], label=n.replace("_", "-")) for n in GAIT_CLASSES]
-    if any(faulted.values()):
-        handles.append(Patch(facecolor="#cfe0f5", edgecolor="#2c6fbb", hatch="\\\\",
-                             label="fault (docs/faults.md)"))
+    extra = []
+    for kind, labels in kinds_drawn.items():
+        fc, hatch, what = FAULT_STYLE[kind]
+        extra.append(Patch(facecolor=fc, edgecolor="0.35", hatch=hatch, lw=0.5,
+                           label=f"{', '.join(labels)}: {what}"))
+    if marks.resets:
+        legs = sorted({leg for leg, _ in marks.resets}, key=LEGS.index)
+        extra.append(Line2D([], [], color=RESET_COLOUR, lw=2.0, marker="v", ms=7,
+                            label=f"reset {' '.join(legs)}: MCU restarts"))
     if any(held.values()):
-        handles.append(Patch(facecolor="#f4c7c3", edgecolor="#c0392b", hatch="///",
-                             label="leg held (perturbation)"))
-    axc.legend(handles=handles, ncol=len(handles), fontsize=7, loc="upper center",
-               bbox_to_anchor=(0.5, -0.9), frameon=False)
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.86, bottom=0.24)
-    return _save(fig, _out(run, path, "gait.png"))
+        fc, ec, hatch = HELD_STYLE
+        extra.append(Patch(facecolor=fc, edgecolor=ec, hatch=hatch, label="leg held (perturbation)"))
+    # legends in inches from the bottom: the gait classes, then a row per 3 fault entries
+    rows = math.ceil(len(extra) / 3)
+    fig.set_figheight(4.4 + 0.28 * rows + (0.2 if marks.whole_run else 0.0))
+    h = fig.get_figheight()
+    fig.legend(handles=handles, ncol=len(handles), fontsize=7, loc="lower center",
+               bbox_to_anchor=(0.5, (0.05 + 0.28 * rows) / h), frameon=False)
+    if extra:  # what the hatching and the markers are (docs/faults.md)
+        fig.legend(handles=extra, ncol=min(len(extra), 3), fontsize=7, loc="lower center",
+                   bbox_to_anchor=(0.5, 0.04 / h), frameon=False, handlelength=2.4, handleheight=1.2)
+    fig.subplots_adjust(left=0.08, right=0.98, top=1 - (0.62 + (0.2 if marks.whole_run else 0.0)) / h,
+                        bottom=(0.95 + 0.28 * rows) / h)
+    return fig
 
 
 # ---------------------------------------------------------------------------------------------
@@ -379,20 +495,20 @@ def default_window(s: GaitSeries, length_s: float | None = None) -> tuple[float,
     return mid - length_s / 2, mid + length_s / 2
 
 
-def frame_stride(s: GaitSeries, min_interval_s: float = 0.1, min_advance_m: float = 0.025,
-                 max_frames: int = 16) -> int:
-    """Ticks between two drawn frames, so that successive stick figures stand apart: at
-    least min_interval_s, the body at least min_advance_m further on average, at most
-    max_frames in the window (Fig 8 draws the legs every 5th video frame, the body every
-    15th)."""
+FRAMES_MAX = 8        # robots drawn in frames.png
+FRAMES_PER_ROW = 4    # robots side by side in one panel
+
+
+def frame_stride(s: GaitSeries, min_interval_s: float = 0.1, max_frames: int = FRAMES_MAX) -> int:
+    """Ticks between two drawn frames: at least min_interval_s, at most max_frames frames in
+    the window (Fig 8 of the paper draws the legs every 5th video frame)."""
     dt = s.dt if s.n > 1 else 0.01
-    stride = max(1, int(round(min_interval_s / dt)), int(math.ceil(s.n / max_frames)))
-    if s.body_x is not None and s.n > 1:
-        speed = abs(float(s.body_x[-1] - s.body_x[0])) / (s.n * dt)
-        if speed > 0:
-            stride = max(stride, min(int(math.ceil(min_advance_m / speed / dt)),
-                                     max(1, s.n // 4)))
-    return stride
+    return max(1, int(round(min_interval_s / dt)), int(math.ceil(s.n / max_frames)))
+
+
+def frame_ticks(s: GaitSeries, min_interval_s: float = 0.1, max_frames: int = FRAMES_MAX) -> list[int]:
+    """The ticks (indices into s) that frames.png draws."""
+    return list(range(0, s.n, frame_stride(s, min_interval_s, max_frames)))[:max_frames]
 
 
 def _side_tracks(terrain: dict | None, legs: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -410,85 +526,114 @@ def _side_tracks(terrain: dict | None, legs: Sequence[str]) -> list[tuple[np.nda
 
 
 def frames_figure(run: Any, t0: float | None = None, t1: float | None = None,
-                  min_interval_s: float = 0.1, body_every: int = 3) -> Figure:
-    """The figure of frames.png (Fig 8's side view), one panel per side of the robot: the
-    body outline and that side's three legs as stick figures every `frame_stride` ticks
-    (at least min_interval_s apart), the body every body_every-th of those; a leg in its
-    return stroke (swing flag 1) red and dashed, in its power stroke dark blue and solid,
-    its foot a dot when on the ground; the ground profile of that side's tracks beneath.
-    Later frames are drawn darker (the direction of time)."""
+                  min_interval_s: float = 0.1, max_frames: int = FRAMES_MAX,
+                  per_row: int = FRAMES_PER_ROW) -> Figure:
+    """The figure of frames.png (Fig 8's side view) as small multiples: at most max_frames
+    frames at least min_interval_s apart, each a whole robot (its body outline and that side's
+    three legs) standing on the ground it stood on, labelled with its time and body x; the
+    frames stand side by side in time order, each drawn about its own body centre one slot
+    further right, so no two overlap (lengths and heights to scale, the gaps between the
+    robots are not the distance walked). Two panels per row of frames: the left legs L1 L2 L3
+    above, the right legs R1 R2 R3 below. A leg in its return stroke (swing flag 1) red and
+    dashed, in its power stroke dark blue and solid; a black dot where the foot touches the
+    ground (the contact sensor). Every artist of frame j has the gid 'robot j' (its ground 'ground j'), for tests."""
     run = load_run(run)
     if run.series.body_x is None:
         raise ValueError("trace has no body pose")
-    if t0 is None and t1 is None:
-        t0, t1 = default_window(run.series)
+    if t0 is None and t1 is None:  # one step cycle: max_frames frames show a whole step
+        per = run.metrics.get("mean_period_s")
+        t0, t1 = default_window(run.series, min(2.0, max(0.8, per)) if per else 1.0)
     s = run.series.window(t0, t1)
     if s.n == 0:
         raise ValueError(f"no ticks in the window {t0}..{t1}")
-    stride = frame_stride(s, min_interval_s)
-    ticks = list(range(0, s.n, stride))
+    ticks = frame_ticks(s, min_interval_s, max_frames)
     body = run.robot.get("body", {})
     L, H = body.get("length", 0.4), body.get("height", 0.05)
-    x_lo = float(np.nanmin(s.body_x)) - 0.6 * L
-    x_hi = float(np.nanmax(s.body_x)) + 0.6 * L
+    pitch = s.pitch if s.pitch is not None else np.zeros(s.n)
     poses = {k: _legs_at(run, s, k) for k in ticks}
+    outlines = {k: body_outline(run.robot, float(s.body_x[k]), float(s.body_z[k]), float(pitch[k]))
+                for k in ticks}
+    # the slot: the widest robot (about its body centre) and a gap of a fifth of the body
+    half = max(max(float(np.nanmax(np.abs(p[:, 0] - s.body_x[k]))) for _, p in poses[k])
+               for k in ticks)
+    half = max(half, max(float(np.max(np.abs(outlines[k][:, 0] - s.body_x[k]))) for k in ticks))
+    gap = 0.2 * L
+    slot = 2 * half + gap
     z_feet = [float(np.nanmin(p[:, 1])) for k in ticks for _, p in poses[k]]
-    z_bot = min(min(z_feet), 0.0) - 0.02
-    z_top = float(np.nanmax(s.body_z)) + H + 0.02
-    width = min(18.0, max(9.0, 15.0 * (x_hi - x_lo)))
-    panel_h = width * 0.86 * (z_top - z_bot) / (x_hi - x_lo)
-    fig = Figure(figsize=(width, 2 * panel_h + 1.6))
-    axes = fig.subplots(2, 1, sharex=True)
-    n = len(ticks)
-    for ax, (side, legs) in zip(axes, SIDES):
-        for x, z in _side_tracks(run.terrain, legs):
-            xs, zs = clip_polyline(x, z, x_lo, x_hi)
-            ax.fill_between(xs, zs, z_bot - 1.0, color="0.88", lw=0, zorder=0)
-            ax.plot(xs, zs, color="0.2", lw=1.5, zorder=1)
-        for j, k in enumerate(ticks):
-            fade = 0.35 + 0.65 * j / max(n - 1, 1)
-            if j % body_every == 0:
-                poly = body_outline(run.robot, float(s.body_x[k]), float(s.body_z[k]),
-                                    float(s.pitch[k]) if s.pitch is not None else 0.0)
-                ax.add_patch(Polygon(poly, closed=True, fill=False, ec=BODY_COLOUR, lw=1.0,
-                                     alpha=fade, zorder=2))
-            for leg, pts in poses[k]:
-                if leg not in legs:
-                    continue
-                swing = bool(s.swing[LEGS.index(leg), k])
-                ax.plot(pts[:, 0], pts[:, 1], color=SWING_COLOUR if swing else STANCE_COLOUR,
-                        ls="--" if swing else "-", lw=1.3 if swing else 1.5, alpha=fade,
-                        zorder=4 if swing else 3, solid_capstyle="round")
-                if not swing:
-                    ax.plot(pts[-1, 0], pts[-1, 1], "o", color=STANCE_COLOUR, ms=3, alpha=fade,
-                            zorder=3)
-        ax.set_aspect("equal")
-        ax.set_xlim(x_lo, x_hi)
-        ax.set_ylim(z_bot, z_top)
-        ax.set_ylabel("z (m)")
-        ax.set_title(f"{side} legs {' '.join(legs)}", fontsize=10, loc="right")
-    axes[-1].set_xlabel("x (m)")
-    handles = [Line2D([], [], color=STANCE_COLOUR, lw=1.5, marker="o", ms=3,
-                      label="stance (power stroke, foot down)"),
-               Line2D([], [], color=SWING_COLOUR, lw=1.3, ls="--", label="swing (return stroke)"),
+    z_bot = min(min(z_feet), 0.0) - 0.03
+    z_top = max(float(np.max(outlines[k][:, 1])) for k in ticks) + 0.045
+    n_rows = int(math.ceil(len(ticks) / per_row))
+    cols = min(per_row, len(ticks))
+    x_lo, x_hi = -slot / 2, (cols - 0.5) * slot
+    width = 16.0 if cols >= 3 else 9.0
+    scale = 0.93 * width / (x_hi - x_lo)                 # inches per metre
+    panel_h = scale * (z_top - z_bot)
+    fig = Figure(figsize=(width, 2 * n_rows * (panel_h + 0.35) + 1.0))
+    axes = fig.subplots(2 * n_rows, 1, squeeze=False)[:, 0]
+    for row in range(n_rows):
+        chunk = list(enumerate(ticks))[row * per_row:(row + 1) * per_row]
+        for ax, (side, legs) in zip(axes[2 * row: 2 * row + 2], SIDES):
+            tracks = _side_tracks(run.terrain, legs)
+            for slot_i, (j, k) in enumerate(chunk):
+                bx = float(s.body_x[k])
+                off = slot_i * slot - bx                     # world x -> panel x of this slot
+                for x, z in tracks:                          # the ground it stood on
+                    xs, zs = clip_polyline(x, z, bx - slot / 2 + gap / 4, bx + slot / 2 - gap / 4)
+                    f = ax.fill_between(xs + off, zs, z_bot - 1.0, color="0.88", lw=0, zorder=0)
+                    f.set_gid(f"ground {j}")
+                    ax.plot(xs + off, zs, color="0.2", lw=1.5, zorder=1, gid=f"ground {j}")
+                poly = outlines[k].copy()
+                poly[:, 0] += off
+                ax.add_patch(Polygon(poly, closed=True, fill=False, ec=BODY_COLOUR, lw=1.2,
+                                     zorder=2, gid=f"robot {j}"))
+                for leg, pts in poses[k]:
+                    if leg not in legs:
+                        continue
+                    swing = bool(s.swing[LEGS.index(leg), k])
+                    ax.plot(pts[:, 0] + off, pts[:, 1], color=SWING_COLOUR if swing else STANCE_COLOUR,
+                            ls="--" if swing else "-", lw=1.4 if swing else 1.6,
+                            zorder=4 if swing else 3, solid_capstyle="round", gid=f"robot {j}")
+                    down = (bool(s.contact[LEGS.index(leg), k]) if s.contact is not None
+                            else not swing)
+                    if down:  # the foot's contact sensor (a leg in stance may be in the air)
+                        ax.plot(pts[-1, 0] + off, pts[-1, 1], "o", color="black", ms=3.5,
+                                zorder=5, gid=f"robot {j}")
+                ax.text(slot_i * slot, z_top - 0.008, f"t = {s.t[k]:.2f} s", ha="center", va="top",
+                        fontsize=9, fontweight="bold", gid=f"label {j}")
+                ax.text(slot_i * slot, z_bot + 0.006, f"body x = {bx:.3f} m", ha="center",
+                        va="bottom", fontsize=7.5, color="0.3", gid=f"label {j}")
+            ax.set_aspect("equal")
+            ax.set_xlim(x_lo, x_hi)
+            ax.set_ylim(z_bot, z_top)
+            ax.set_xticks([])
+            ax.set_ylabel("z (m)")
+            ax.set_title(f"{side} legs {' '.join(legs)}", fontsize=10, loc="right")
+    handles = [Line2D([], [], color=STANCE_COLOUR, lw=1.6, label="stance (power stroke)"),
+               Line2D([], [], color=SWING_COLOUR, lw=1.4, ls="--", label="swing (return stroke)"),
+               Line2D([], [], color="black", ls="", marker="o", ms=3.5,
+                      label="foot on the ground (contact sensor)"),
                Patch(fill=False, ec=BODY_COLOUR, label="body"),
-               Patch(color="0.88", label="ground (that side's track)")]
-    axes[0].legend(handles=handles, loc="lower left", ncol=4, fontsize=8, frameon=False,
-                   bbox_to_anchor=(0.0, 1.08), borderaxespad=0.0)
+               Patch(color="0.88", label="ground under it (that side's track)")]
+    h = fig.get_figheight()
+    fig.legend(handles=handles, loc="upper left", ncol=5, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.01, 1 - 0.3 / h))
     dt = s.dt if s.n > 1 else 0.01
-    fig.suptitle(f"Side view (Fig 8), t = {s.t[0]:.2f} to {s.t[-1]:.2f} s: legs every "
-                 f"{stride * dt:.2f} s, body every {body_every * stride * dt:.2f} s, "
-                 "later = darker", fontsize=10, x=0.01, ha="left", y=0.995)
-    fig.subplots_adjust(left=0.06, right=0.99, top=1 - 0.75 / fig.get_figheight(),
-                        bottom=0.5 / fig.get_figheight(), hspace=0.3)
+    step = (ticks[1] - ticks[0]) * dt if len(ticks) > 1 else 0.0
+    fig.suptitle(f"Side view (Fig 8): {len(ticks)} frames from t = {s.t[ticks[0]]:.2f} to "
+                 f"{s.t[ticks[-1]]:.2f} s, every {step:.2f} s, walking to the right; each robot "
+                 f"drawn about its body centre, {100 * slot:.0f} cm apart (not the distance "
+                 "walked), to scale", fontsize=10, x=0.01, ha="left", y=1 - 0.08 / h)
+    fig.subplots_adjust(left=0.05, right=0.99, top=1 - 0.75 / h, bottom=0.1 / h,
+                        hspace=0.35 / (panel_h + 0.35) * 2)
     return fig
 
 
 def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None = None,
-                min_interval_s: float = 0.1, body_every: int = 3) -> Path:
-    """frames.png: superimposed side views of each side (Fig 8), see frames_figure."""
+                min_interval_s: float = 0.1, max_frames: int = FRAMES_MAX,
+                per_row: int = FRAMES_PER_ROW) -> Path:
+    """frames.png: a robot per frame, side by side (Fig 8), see frames_figure."""
     run = load_run(run)
-    fig = frames_figure(run, t0, t1, min_interval_s, body_every)
+    fig = frames_figure(run, t0, t1, min_interval_s, max_frames, per_row)
     return _save(fig, _out(run, path, "frames.png"))
 
 
@@ -496,17 +641,23 @@ def plot_frames(run: Any, path=None, t0: float | None = None, t1: float | None =
 # walk.gif / walk.mp4
 # ---------------------------------------------------------------------------------------------
 
-def _frame_ticks(s: GaitSeries, fps: float, max_frames: int) -> tuple[np.ndarray, float]:
+def _frame_ticks(s: GaitSeries, fps: float, max_frames: int | None) -> tuple[np.ndarray, float]:
     """Tick indices of the animation frames and the frame duration in s (real time)."""
     dt = s.dt if s.n > 1 else 0.01
     stride = max(1, int(round(1.0 / (fps * dt))))
-    stride = max(stride, int(math.ceil(s.n / max_frames)))
+    if max_frames:
+        stride = max(stride, int(math.ceil(s.n / max_frames)))
     return np.arange(0, s.n, stride), stride * dt
 
 
 ANIM_HISTORY_S = 3.0   # the footfall strip under the animation shows this much of the past
 FAR_SWING_COLOUR = "#f19a9b"    # the far (right) side's legs: the same hues, lighter
 FAR_STANCE_COLOUR = "#8fa3d6"
+GROUND_TICK_M = 0.05   # ground marks every 5 cm (longer and numbered every GROUND_LABEL_M)
+GROUND_LABEL_M = 0.5
+GIF_FPS = 10.0         # walk.gif: 100 ms a frame, real-time playback, 200 frames for 20 s
+MP4_FPS = 20.0         # walk.mp4: 50 ms a frame
+VIDEO_FORMATS = ("gif", "mp4")
 
 
 def _gif_palette():
@@ -529,15 +680,77 @@ def _gif_palette():
     return pal
 
 
-def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400,
-                   fmt: str = "gif", size=(10.0, 5.0), dpi: int = 80) -> Path:
-    """Side-view animation following the body (800 x 400 px by default): the near (left)
-    legs thick, the far (right) legs thin and lighter, each red while in its return stroke
-    and blue in its power stroke; under it a strip with the last ANIM_HISTORY_S s of return
-    strokes per leg as in gait.png and a box per leg with its state now; the time.
-    fmt 'gif' (pillow), 'mp4' (ffmpeg), or 'auto'. The GIF is drawn by blitting: the static
-    parts (axes, labels) are drawn once, each frame redraws only what moves."""
+def ffmpeg_exe() -> str | None:
+    """The ffmpeg to write walk.mp4 with: the one bundled by imageio-ffmpeg (requirements.txt),
+    else one on PATH, else None."""
+    try:
+        import imageio_ffmpeg
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # not installed, or no binary for this platform
+        return shutil.which("ffmpeg")
+
+
+def video_formats(video: Any) -> tuple[str, ...]:
+    """The formats of the scenario key output.video: true = gif (older scenarios), false =
+    none, "gif", "mp4" or "both"."""
+    if video is True:
+        return ("gif",)
+    if video is False or video is None:
+        return ()
+    if video == "both":
+        return VIDEO_FORMATS
+    if video in VIDEO_FORMATS:
+        return (video,)
+    raise ValueError(f"video: true, false, 'gif', 'mp4' or 'both', got {video!r}")
+
+
+class _Mp4Writer:
+    """RGB frames into an H.264 MP4 through ffmpeg's stdin (yuv420p: every player reads it)."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float):
+        import subprocess
+
+        exe = ffmpeg_exe()
+        if exe is None:
+            raise RuntimeError("walk.mp4 needs ffmpeg: pip install imageio-ffmpeg (requirements.txt) "
+                               "or install ffmpeg; or use video = \"gif\"")
+        w, h = size
+        self.proc = subprocess.Popen(
+            [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+             "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264",
+             "-preset", "veryfast", "-crf", "26", "-pix_fmt", "yuv420p",
+             "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-movflags", "+faststart",
+             "-threads", "1", str(path)],
+            stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def write(self, rgb: bytes) -> None:
+        self.proc.stdin.write(rgb)
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        err = self.proc.stderr.read().decode(errors="replace")
+        if self.proc.wait() != 0:
+            raise RuntimeError(f"ffmpeg failed: {err.strip()}")
+
+
+def make_animation(run: Any, path=None, fps: float | None = None, max_frames: int | None = None,
+                   fmt: str = "gif", size=(10.0, 5.0), dpi: int = 80, progress=None) -> Path:
+    """Side-view animation following the body, 800 x 400 px by default, into walk.gif or
+    walk.mp4: the ground carries a mark every 5 cm (numbered every 0.5 m) that moves with the
+    world, so the walk shows on flat ground too; the near (left) legs thick, the far (right)
+    legs thin and lighter, each red while in its return stroke and blue in its power stroke;
+    under it a strip with the return strokes per leg as in gait.png, swept page by page of
+    ANIM_HISTORY_S s up to now, and a box per leg with its state now; the time and body x.
+
+    fmt 'gif', 'mp4' (ffmpeg: imageio-ffmpeg's or one on PATH) or 'auto' (mp4 where ffmpeg
+    is there, else gif). Real-time playback at fps frames per simulated s: GIF_FPS for a GIF,
+    MP4_FPS for an MP4 by default; max_frames caps the frames (a longer run is sampled more
+    sparsely, still in real time). Drawn by blitting: the static parts (axes, labels) once,
+    each frame only what moves. The GIF: one fixed palette, the moving parts drawn without
+    antialiasing, each frame only the pixels that changed (about 1.2 MB for the default 20 s);
+    the MP4: H.264, yuv420p, antialiased. progress(done, total) after each frame."""
     import matplotlib
+    from matplotlib.collections import LineCollection
     from PIL import Image, ImageDraw, ImageFont
 
     run = load_run(run)
@@ -545,12 +758,11 @@ def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400
     if s.body_x is None:
         raise ValueError("trace has no body pose")
     if fmt == "auto":
-        fmt = "mp4" if shutil.which("ffmpeg") else "gif"
-    if fmt == "mp4" and not shutil.which("ffmpeg"):
-        raise RuntimeError("mp4 needs ffmpeg, which is not installed; use fmt='gif'")
-    blit = fmt == "gif"
+        fmt = "mp4" if ffmpeg_exe() else "gif"
+    if fmt not in VIDEO_FORMATS:
+        raise ValueError(f"fmt: 'gif', 'mp4' or 'auto', got {fmt!r}")
     out = _out(run, path, f"walk.{fmt}")
-    ticks, frame_s = _frame_ticks(s, fps, max_frames)
+    ticks, frame_s = _frame_ticks(s, fps or (GIF_FPS if fmt == "gif" else MP4_FPS), max_frames)
     L = run.robot.get("body", {}).get("length", 0.4)
     fig = Figure(figsize=size, dpi=dpi)
     canvas = FigureCanvasAgg(fig)
@@ -573,6 +785,19 @@ def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400
         ax.plot(xs, zs, lw=1.6, zorder=6, alpha=0.85,
                 color="0.25" if len(grounds) == 1 else _track_colour(name))
     moving = [ground_fill, *ax.lines]   # the ground moves with the camera
+    labels: list[tuple[float, float, str]] = []   # (x, z, text) of the numbered marks
+    if grounds:  # marks fixed to the world under the first track: the walk shows on flat ground
+        _, gx, gz = grounds[0]
+        k0, k1 = math.ceil(x_all_lo / GROUND_TICK_M), math.floor(x_all_hi / GROUND_TICK_M)
+        xt = np.arange(k0, k1 + 1) * GROUND_TICK_M
+        zt = np.interp(xt, gx, gz)
+        major = np.isclose(np.mod(xt + 1e-9, GROUND_LABEL_M), 0.0, atol=1e-6)
+        depth = np.where(major, 0.016, 0.007)
+        marks = LineCollection([[(x, z), (x, z - d)] for x, z, d in zip(xt, zt, depth)],
+                               colors="0.3", linewidths=np.where(major, 1.6, 1.0), zorder=5)
+        ax.add_collection(marks)
+        moving.append(marks)
+        labels = [(x, z - 0.018, f"{x:.1f} m") for x, z, m in zip(xt, zt, major) if m]
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
@@ -590,92 +815,180 @@ def make_animation(run: Any, path=None, fps: float = 20.0, max_frames: int = 400
                (FAR_SWING_COLOUR, FAR_STANCE_COLOUR) for leg in LEGS}
     ax.text(0.99, 0.97, "near side L thick, far side R thin\nred = swing, blue = stance",
             transform=ax.transAxes, fontsize=9, va="top", ha="right")
-    # leg-state strip in time relative to now: gait.png's bars slide left under fixed ticks
+    # leg-state strip: pages of ANIM_HISTORY_S s swept like a monitor's trace (gait.png's bars
+    # drawn up to now, the rest of the page blank): only the stretch since the last frame
+    # changes, so the GIF stores little of it
     dt = s.dt if s.n > 1 else 0.01
-    box_w = 0.3   # s, width of the state box right of "now"
+    page_s = ANIM_HISTORY_S
+    box_x, box_w = page_s + 0.12, 0.3   # the state boxes right of the page, s
     rects = []
     for row, leg in enumerate(LEGS):
         y = len(LEGS) - 1 - row
         rects += [[(a, y - 0.35), (a + w, y - 0.35), (a + w, y + 0.35), (a, y + 0.35)]
                   for a, w in swing_intervals(s.t, s.swing[row])]
-    bars = PolyCollection(rects, facecolors="black", edgecolors="none")
+    bars = PolyCollection(rects, facecolors="black", edgecolors="none", zorder=2)
     axs.add_collection(bars)
+    strip_end = box_x + box_w + 0.02
+    future = Rectangle((0.0, -0.6), strip_end, len(LEGS) + 0.2, fc="white", ec="none", zorder=3)
+    axs.add_patch(future)
+    cursor = axs.axvline(0.0, color="0.35", lw=1.0, zorder=4)
+    sep = axs.axhline(2.5, xmax=page_s / strip_end, color="0.6", lw=0.8, zorder=4)
     axs.set_yticks(range(len(LEGS)))
     axs.set_yticklabels(list(reversed(LEGS)), fontsize=8)
     axs.set_ylim(-0.6, len(LEGS) - 0.4)
-    axs.set_xlim(-ANIM_HISTORY_S, 0.05 + box_w + dt)
-    axs.set_xticks(np.arange(-math.floor(ANIM_HISTORY_S), 0.5, 1.0))
-    axs.set_xticklabels([f"{v:.0f} s" if v else "now" for v in axs.get_xticks()], fontsize=8)
+    axs.set_xlim(0.0, strip_end)
+    page_ticks = np.arange(0.0, page_s + 1e-9, 1.0)
+    axs.set_xticks(page_ticks)
+    axs.set_xticklabels([""] * len(page_ticks))      # the page's times: PIL, per frame
     axs.tick_params(axis="x", pad=1)
-    axs.axhline(2.5, color="0.6", lw=0.8)
-    axs.axvline(0.0, color="0.4", lw=1.0)
-    axs.set_title("black = return stroke (swing); box = state now", fontsize=8, pad=2, loc="left")
-    boxes = PolyCollection([[(0.05, y - 0.4), (0.05 + box_w, y - 0.4), (0.05 + box_w, y + 0.4),
-                             (0.05, y + 0.4)] for y in range(len(LEGS) - 1, -1, -1)],
+    axs.set_title("footfall: black = return stroke (swing); box = state now; "
+                  f"ground marks every {100 * GROUND_TICK_M:.0f} cm", fontsize=8, pad=2, loc="left")
+    boxes = PolyCollection([[(box_x, y - 0.4), (box_x + box_w, y - 0.4), (box_x + box_w, y + 0.4),
+                             (box_x, y + 0.4)] for y in range(len(LEGS) - 1, -1, -1)],
                            lw=0.8, edgecolors="black", zorder=5)
     axs.add_collection(boxes)
-    moving += [body, *lines.values(), bars, boxes]
-    # the time is drawn by PIL on the finished frame: a matplotlib text costs ~8 ms a frame
-    font = ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" /
-                                  "DejaVuSansMono.ttf"), 15)
+    moving += [body, *lines.values(), bars, future, cursor, sep, boxes]
+    # text is drawn by PIL on the finished frame: a matplotlib text costs ~8 ms a frame
+    fonts = Path(matplotlib.get_data_path()) / "fonts" / "ttf"
+    font = ImageFont.truetype(str(fonts / "DejaVuSansMono.ttf"), 15)
+    small = ImageFont.truetype(str(fonts / "DejaVuSans.ttf"), 10)
     text_xy = (int(0.02 * dpi * size[0]), int(0.03 * dpi * size[1]))
-    background = None
-    if blit:
-        for a in moving:
-            a.set_animated(True)
-        canvas.draw()
-        background = canvas.copy_from_bbox(fig.bbox)
+    for a in moving:
+        a.set_animated(True)
+        if fmt == "gif":  # hard edges change fewer pixels from frame to frame: half the size
+            a.set_antialiased(False)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    w_px, h_px = canvas.get_width_height()
+    ax_box = ax.get_window_extent()   # display pixels, origin bottom left
+    tick_px = [(float(x), h_px - float(y) + 3) for x, y in
+               axs.transData.transform([(v, -0.6) for v in page_ticks])]
+    shown_page = None
     images = []
-    mp4_writer = None
-    if fmt == "mp4":
-        from matplotlib.animation import FFMpegWriter
-        mp4_writer = FFMpegWriter(fps=1.0 / frame_s)
-        mp4_writer.setup(fig, str(out), dpi=dpi)
-    palette_img = None
-    for k in ticks:
-        t = float(s.t[k])
-        bx, bz = float(s.body_x[k]), float(s.body_z[k])
-        bp = float(s.pitch[k]) if s.pitch is not None else 0.0
-        body.set_xy(body_outline(run.robot, bx, bz, bp))
-        for i, (leg, pts) in enumerate(_legs_at(run, s, int(k))):
-            lines[leg].set_data(pts[:, 0], pts[:, 1])
-            lines[leg].set_color(colours[leg][0 if s.swing[i, k] else 1])
-        boxes.set_facecolors([SWING_COLOUR if sw else STANCE_COLOUR for sw in s.swing[:, k]])
-        ax.set_xlim(bx - half, bx + half)
-        if grounds:
-            xs, zs = clip_polyline(grounds[0][1], grounds[0][2], bx - half, bx + half)
-            ground_fill.set_xy(np.column_stack([np.r_[xs, xs[-1], xs[0]],
-                                                np.r_[zs, z_bot - 1.0, z_bot - 1.0]]))
-        bars.set_transform(Affine2D().translate(-t, 0.0) + axs.transData)
-        stamp = f"t = {t:6.2f} s   x = {bx:5.2f} m"
-        if mp4_writer is not None:
-            ax.set_title(stamp, fontsize=10, loc="left", y=0.9)
-            mp4_writer.grab_frame()
-            continue
-        canvas.restore_region(background)
-        for a in sorted(moving, key=lambda a: a.get_zorder()):
-            fig.draw_artist(a)
-        img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(),
-                               "raw", "RGBA", 0, 1).convert("RGB")
-        ImageDraw.Draw(img).text(text_xy, stamp, fill=(0, 0, 0), font=font)
-        if palette_img is None:
-            palette_img = _gif_palette()
-        images.append(img.quantize(palette=palette_img, dither=Image.Dither.NONE))
-    if mp4_writer is not None:
-        mp4_writer.finish()
-        return out
-    images[0].save(out, save_all=True, append_images=images[1:], loop=0,
-                   duration=int(round(1000 * frame_s)), optimize=False)
+    mp4 = _Mp4Writer(out, (w_px, h_px), 1.0 / frame_s) if fmt == "mp4" else None
+    palette_img = _gif_palette() if fmt == "gif" else None
+    try:
+        for j, k in enumerate(ticks):
+            t = float(s.t[k])
+            bx, bz = float(s.body_x[k]), float(s.body_z[k])
+            bp = float(s.pitch[k]) if s.pitch is not None else 0.0
+            body.set_xy(body_outline(run.robot, bx, bz, bp))
+            for i, (leg, pts) in enumerate(_legs_at(run, s, int(k))):
+                lines[leg].set_data(pts[:, 0], pts[:, 1])
+                lines[leg].set_color(colours[leg][0 if s.swing[i, k] else 1])
+            boxes.set_facecolors([SWING_COLOUR if sw else STANCE_COLOUR for sw in s.swing[:, k]])
+            ax.set_xlim(bx - half, bx + half)
+            if grounds:
+                xs, zs = clip_polyline(grounds[0][1], grounds[0][2], bx - half, bx + half)
+                ground_fill.set_xy(np.column_stack([np.r_[xs, xs[-1], xs[0]],
+                                                    np.r_[zs, z_bot - 1.0, z_bot - 1.0]]))
+            page = math.floor(t / page_s + 1e-9) * page_s
+            if page != shown_page:
+                bars.set_transform(Affine2D().translate(-page, 0.0) + axs.transData)
+                shown_page = page
+            now = t - page + dt
+            future.set_x(now)
+            future.set_width(strip_end - now)
+            cursor.set_xdata([now, now])
+            canvas.restore_region(background)
+            for a in sorted(moving, key=lambda a: a.get_zorder()):
+                fig.draw_artist(a)
+            img = Image.frombuffer("RGBA", (w_px, h_px), canvas.buffer_rgba(),
+                                   "raw", "RGBA", 0, 1).convert("RGB")
+            draw = ImageDraw.Draw(img)
+            draw.text(text_xy, f"t = {t:6.2f} s   x = {bx:5.2f} m", fill=(0, 0, 0), font=font)
+            for v, (px, py) in zip(page_ticks, tick_px):   # the strip page's times
+                draw.text((px, py + 3), f"{page + v:.0f} s", fill=(0, 0, 0), font=small, anchor="mt")
+            for x, z, text in labels:  # the numbered ground marks in view
+                if bx - half < x < bx + half:
+                    px = ax_box.x0 + (x - bx + half) / (2 * half) * ax_box.width
+                    py = h_px - (ax_box.y0 + (z - z_bot) / (z_top - z_bot) * ax_box.height)
+                    if ax_box.x0 + 20 < px < ax_box.x1 - 20 and py < h_px - ax_box.y0 - 12:
+                        draw.text((px, py), text, fill=(60, 60, 60), font=small, anchor="mt")
+            if mp4 is not None:
+                mp4.write(img.tobytes())
+            if palette_img is not None:
+                images.append(img.quantize(palette=palette_img, dither=Image.Dither.NONE))
+            if progress is not None:
+                progress(j + 1, len(ticks))
+    finally:
+        if mp4 is not None:
+            mp4.close()
+    if fmt == "gif":
+        # optimize: each frame stores only the box that changed, the unchanged pixels in it
+        # transparent (Pillow); duration in ms (GIF counts in 10 ms)
+        images[0].save(out, save_all=True, append_images=images[1:], loop=0,
+                       duration=int(round(1000 * frame_s)), optimize=True)
     return out
 
 
-def make_all(run: Any, video: bool = True, frames_window: tuple[float, float] | None = None,
-             video_fmt: str = "gif") -> list[Path]:
-    """Every picture of a run into its run dir; returns the paths written."""
+def video_frame_count(run: Any, fmt: str, fps: float | None = None,
+                      max_frames: int | None = None) -> int:
+    """How many frames make_animation draws for fmt (for a progress bar)."""
+    s = load_run(run).series
+    return len(_frame_ticks(s, fps or (GIF_FPS if fmt == "gif" else MP4_FPS), max_frames)[0])
+
+
+def make_all(run: Any, video: Any = True, frames_window: tuple[float, float] | None = None,
+             video_fmt: str | None = None, progress=None) -> list[Path]:
+    """Every picture of a run into its run dir; returns the paths written.
+
+    video: as the scenario key output.video: true or "gif" (walk.gif), "mp4" (walk.mp4, needs
+    ffmpeg: imageio-ffmpeg), "both", false (no animation); video_fmt (older callers) sets the
+    format of video = true. progress: None or a callable progress(done, total, what), called
+    before each picture, after each animation frame and once at the end with done = total;
+    done rises from 0, total is fixed for the call (units: about one animation frame's
+    drawing time, a PNG counts PNG_COST), what names the file being drawn ("done" at the
+    end). plots.tqdm_progress(bar) makes one that carries a tqdm bar (the run's) on to the
+    end of the pictures."""
     run = load_run(run)
-    out = [plot_gait(run), plot_positions(run)]
+    fmts = video_formats(video_fmt if (video is True and video_fmt) else video)
+    frames = {f: video_frame_count(run, f) for f in fmts}
+    total = 3 * PNG_COST + sum(frames.values())
+    done = 0
+
+    def tell(what: str, at: int) -> None:
+        if progress is not None:
+            progress(at, total, what)
+
     w = frames_window or (None, None)
-    out.append(plot_frames(run, t0=w[0], t1=w[1]))
-    if video:
-        out.append(make_animation(run, fmt=video_fmt))
+    out = []
+    for name, draw in (("gait.png", lambda: plot_gait(run)),
+                       ("positions.png", lambda: plot_positions(run)),
+                       ("frames.png", lambda: plot_frames(run, t0=w[0], t1=w[1]))):
+        tell(name, done)
+        out.append(draw())
+        done += PNG_COST
+    for fmt in fmts:
+        name, base = f"walk.{fmt}", done
+        tell(name, base)
+        out.append(make_animation(run, fmt=fmt, progress=lambda j, n, name=name, base=base:
+                                  tell(name, base + j)))
+        done += frames[fmt]
+    tell("done", total)
     return out
+
+
+PNG_COST = 40   # a PNG's drawing time in animation frames, for make_all's progress
+
+
+def tqdm_progress(bar):
+    """A progress callable for make_all that extends a tqdm bar: its total grows by the
+    pictures' units once, its count follows them, its postfix names the file being drawn.
+
+        bar = tqdm(total=n_ticks)           # the run's bar, updated by the loop
+        ...
+        plots.make_all(out_dir, video=sc.output.video, progress=plots.tqdm_progress(bar))
+        bar.close()
+    """
+    base: dict[str, int] = {}
+
+    def progress(done: int, total: int, what: str) -> None:
+        if "n" not in base:
+            base["n"] = bar.n
+            bar.total = (bar.total or bar.n) + total
+        bar.n = base["n"] + done
+        bar.set_postfix_str(what, refresh=False)
+        bar.refresh()
+
+    return progress

@@ -40,7 +40,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     kind = "loss"             # loss | burst | delay | reset | silent | deaf | babble | rogue | bus_off
     p = 0.1
     [output]
-    video = true
+    video = true              # walk.gif (true = "gif"), "mp4", "both" or false (plots.py)
     frames_window_s = [4.0, 7.0]   # time window of frames.png
     settle_s = 0.0            # gait measures (not falls, regularity, recovery) skip this start, s
     [controller.coordination] # the firmware's config fields, for every leg or one (controller.py)
@@ -128,9 +128,13 @@ class Perturbation:
     duration_s: float = 0.3
 
 
+VIDEO_CHOICES = ("gif", "mp4", "both")
+"""output.video besides true (= "gif", what older scenarios say) and false."""
+
+
 @dataclass
 class Output:
-    video: bool = True
+    video: bool | str = True
     frames_window_s: list[float] = field(default_factory=lambda: [0.0, 0.0])
     settle_s: float = 0.0  # the gait measures leave out the first settle_s (the start transient)
 
@@ -179,6 +183,10 @@ def _check_type(key: str, value: Any, expected: Any) -> Any:
         if not isinstance(value, str):
             raise ScenarioError(f"scenario key '{key}': expected a string, got {value!r}")
         return value
+    if expected == "video":
+        if value is True or value is False or value in VIDEO_CHOICES:
+            return value
+        raise ScenarioError(f"scenario key '{key}': true, false, \"gif\", \"mp4\" or \"both\", got {value!r}")
     if expected == list[float]:
         if not isinstance(value, list) or len(value) != 2:
             raise ScenarioError(f"scenario key '{key}': expected a list of two numbers, got {value!r}")
@@ -195,7 +203,8 @@ def _fill(obj: Any, data: dict[str, Any], prefix: str) -> None:
             known = ", ".join(sorted(fields))
             raise ScenarioError(f"unknown scenario key '{prefix}{key}' (known here: {known})")
         ftype = fields[key].type
-        ftype = {"float": float, "int": int, "str": str, "bool": bool, "list[float]": list[float]}.get(ftype, ftype)
+        ftype = {"float": float, "int": int, "str": str, "bool": bool, "list[float]": list[float],
+                 "bool | str": "video"}.get(ftype, ftype)
         setattr(obj, key, _check_type(prefix + key, value, ftype))
 
 

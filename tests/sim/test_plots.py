@@ -7,6 +7,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from matplotlib.colors import to_rgb
+from matplotlib.lines import Line2D
+from matplotlib.patches import Polygon
+
 from walknet_sim import plots, synthetic as sy
 from walknet_sim.recorder import LEGS
 
@@ -107,34 +111,102 @@ def only_one_leg_swings(leg_index, ticks=slice(100, 200), duration=4.0):
     return s
 
 
-def test_frames_has_a_panel_per_side_and_a_legend_of_swing_and_stance(run_dir):
+def panels(fig):
+    return [ax for ax in fig.axes if ax.get_title(loc="right")]
+
+
+def robots(ax):
+    """The drawn robots of a frames.png panel from the drawing's data: {gid: artists}."""
+    out = {}
+    for a in [*ax.lines, *ax.patches]:
+        gid = a.get_gid() or ""
+        if gid.startswith("robot "):
+            out.setdefault(gid, []).append(a)
+    return out
+
+
+def x_extent(artists):
+    xs = np.concatenate([np.asarray(a.get_xdata(), float) if hasattr(a, "get_xdata")
+                         else np.asarray(a.get_xy(), float)[:, 0] for a in artists])
+    return float(xs.min()), float(xs.max())
+
+
+def test_frames_has_panels_per_side_and_a_legend_of_swing_and_stance(run_dir):
     fig = plots.frames_figure(run_dir, t0=2.0, t1=4.0)
-    panels = [ax for ax in fig.axes if ax.get_title(loc="right")]
-    assert [ax.get_title(loc="right") for ax in panels] == ["left legs L1 L2 L3",
-                                                           "right legs R1 R2 R3"]
-    labels = [t.get_text() for t in panels[0].get_legend().get_texts()]
+    s = plots.load_run(run_dir).series.window(2.0, 4.0)
+    ticks = plots.frame_ticks(s)
+    assert len(ticks) == plots.FRAMES_MAX == 8          # 2 s: a frame every 0.25 s
+    # two rows of four frames, each row a panel per side: left legs above, right legs below
+    assert [ax.get_title(loc="right") for ax in panels(fig)] == ["left legs L1 L2 L3",
+                                                                "right legs R1 R2 R3"] * 2
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert any(lab.startswith("swing") for lab in labels)
     assert any(lab.startswith("stance") for lab in labels)
-    # each panel draws only its own side's legs: 3 legs per frame (+ a foot dot per stance leg)
-    s = plots.load_run(run_dir).series.window(2.0, 4.0)
-    n_frames = len(range(0, s.n, plots.frame_stride(s)))
-    for ax in panels:
-        legs = [ln for ln in ax.lines if len(ln.get_xdata()) == 4]   # hip, knee, ankle, foot
-        assert len(legs) == 3 * n_frames
-    # a readable interval: at least 0.1 s and at most 16 frames
-    assert 10 <= plots.frame_stride(s) and n_frames <= 16
+    # each panel draws its four robots, each with its body and only its own side's 3 legs
+    for ax in panels(fig):
+        rs = robots(ax)
+        assert len(rs) == 4
+        for artists in rs.values():
+            legs = [a for a in artists if isinstance(a, Line2D) and len(a.get_xdata()) == 4]
+            bodies = [a for a in artists if isinstance(a, Polygon)]
+            assert len(legs) == 3 and len(bodies) == 1
+    # every frame says its time (the window's ticks, in order)
+    times = [t.get_text() for t in panels(fig)[0].texts + panels(fig)[2].texts
+             if t.get_text().startswith("t = ")]
+    assert times == [f"t = {s.t[k]:.2f} s" for k in ticks]
+
+
+@pytest.mark.parametrize("window", [(2.0, 4.0), (1.0, 2.5), (0.0, 6.0)])
+def test_no_two_drawn_robots_overlap_and_each_leg_is_on_its_body(run_dir, tmp_path, window):
+    """frames.png draws every frame as a whole robot apart from the others: the x extents
+    of the robots (body and legs, from the drawing's data) are disjoint and in time order,
+    and every leg starts at its own body (the hip on the body outline's span)."""
+    fig = plots.frames_figure(run_dir, *window)
+    for ax in panels(fig):
+        rs = robots(ax)
+        ext = [x_extent(rs[g]) for g in sorted(rs, key=lambda g: int(g.split()[1]))]
+        for (lo_a, hi_a), (lo_b, hi_b) in zip(ext, ext[1:]):
+            assert hi_a < lo_b, (ext, ax.get_title(loc="right"))
+        for artists in rs.values():
+            body = next(a for a in artists if isinstance(a, Polygon))
+            bx = np.asarray(body.get_xy(), float)[:, 0]
+            for leg in (a for a in artists if isinstance(a, Line2D) and len(a.get_xdata()) == 4):
+                assert bx.min() <= leg.get_xdata()[0] <= bx.max()
+        # the drawn robots are at least a body length apart: the centres of the outlines
+        centres = [float(np.mean(np.asarray(next(a for a in rs[g] if isinstance(a, Polygon))
+                                            .get_xy(), float)[:-1, 0])) for g in sorted(rs)]
+        assert all(np.diff(sorted(centres)) >= 0.40)
+
+
+def test_frames_on_a_real_walk_do_not_overlap(tmp_path):
+    """The same check on a real run's data (0.12 m/s, 3 s): robots apart, 8 frames."""
+    from walknet_sim import scenario, simulation
+
+    d = tmp_path / "walk"
+    simulation.run_scenario(scenario.from_dict({"duration_s": 3.0, "output": {"video": False}}),
+                            d, pictures=False)
+    fig = plots.frames_figure(d)
+    assert len(panels(fig)) == 4
+    for ax in panels(fig):
+        ext = sorted(x_extent(a) for a in robots(ax).values())
+        assert len(ext) == 4 and all(hi < lo for (_, hi), (lo, _) in zip(ext, ext[1:]))
 
 
 def test_frames_tell_swing_from_stance_on_the_right_side(tmp_path):
     # only L1 swings (1..2 s): red (swing) ink in the left (upper) panel, none in the right
     # (lower) one; both panels have the blue of the stance legs
     sy.write_run(tmp_path, only_one_leg_swings(0), can_log=False)
-    px = rgb(plots.plot_frames(tmp_path, t0=1.0, t1=2.5))
+    px = rgb(plots.plot_frames(tmp_path, t0=1.0, t1=2.5, per_row=8))
     h = px.shape[0]
     top, bottom = px[: h // 2], px[h // 2:]
     assert reddish(top).sum() > 200
     assert reddish(bottom).sum() < 20
     assert bluish(top).sum() > 200 and bluish(bottom).sum() > 200
+    # the same from the drawing's data, in the default layout (two rows of four)
+    fig = plots.frames_figure(tmp_path, t0=1.0, t1=2.5)
+    for ax in panels(fig):
+        red = [ln for ln in ax.lines if ln.get_color() == plots.SWING_COLOUR]
+        assert bool(red) == ax.get_title(loc="right").startswith("left")
     # no leg swings in this window: no red anywhere (the legend's swing line aside, top rows)
     px = rgb(plots.plot_frames(tmp_path, path=tmp_path / "none.png", t0=2.5, t1=3.5))
     assert reddish(px[int(0.12 * px.shape[0]):]).sum() < 20
@@ -149,8 +221,8 @@ def test_frames_draws_each_sides_own_ground(tmp_path):
     sy.write_run(tmp_path, s, terrain=terrain, can_log=False)
     fig = plots.frames_figure(tmp_path, t0=0.0, t1=1.5)
     tops = [max(np.max(c.get_paths()[0].vertices[:, 1]) for c in ax.collections)
-            for ax in fig.axes if ax.get_title(loc="right")]
-    assert tops[0] == pytest.approx(0.0) and tops[1] == pytest.approx(0.03)
+            for ax in panels(fig)]
+    assert tops == pytest.approx([0.0, 0.03] * (len(tops) // 2)) and len(tops) >= 2
 
 
 def test_clip_polyline_keeps_steps():
@@ -186,10 +258,10 @@ def test_animation_gif(run_dir, tmp_path):
     assert img.info["duration"] == 50
     img.seek(0)
     f0 = np.asarray(img.convert("L"), dtype=float)
-    img.seek(60)
+    img.seek(25)
     f1 = np.asarray(img.convert("L"), dtype=float)
     assert f0.std() > 10 and np.abs(f0 - f1).mean() > 0.5   # legs move between frames
-    again = plots.make_animation(run_dir, path=tmp_path / "again.gif")
+    again = plots.make_animation(run_dir, path=tmp_path / "again.gif", fps=20)
     assert again.read_bytes() == p.read_bytes()
 
 
@@ -217,6 +289,111 @@ def test_animation_is_large_and_shows_each_legs_state(tmp_path):
     assert reddish(view(frames[1.5])).sum() > 30 and reddish(view(frames[0.5])).sum() == 0
 
 
+def ground_band_ticks(frame):
+    """Columns of the ground marks in a frame: dark pixels in the ground band of the view
+    (a few rows under the ground line, which the flat ground puts at one row)."""
+    g = np.asarray(frame.convert("L"), dtype=float)
+    view = g[: int(0.69 * g.shape[0])]
+    long_rows = np.nonzero((view < 100).sum(axis=1) > 0.9 * view.shape[1])[0]
+    ground_row = max(r for r in long_rows if 20 < r < view.shape[0] - 20)  # not the frame
+    band = view[ground_row + 3: ground_row + 7]
+    return (band < 120).any(axis=0)
+
+
+def test_animation_ground_marks_move_with_the_world(run_dir, tmp_path):
+    """On flat ground the marks every 5 cm slide back under the body as it walks: between
+    two frames the mark pattern shifts by the body's advance (camera following the body)."""
+    p = plots.make_animation(run_dir, path=tmp_path / "walk.gif", fps=20)
+    s = plots.load_run(run_dir).series
+    img = Image.open(p)
+    cols = []
+    for j in (40, 41):
+        img.seek(j)
+        cols.append(ground_band_ticks(img))
+    a, b = (np.nonzero(c)[0] for c in cols)
+    assert a.size > 10 and b.size > 10
+    spacing = float(np.median(np.diff(a[np.r_[True, np.diff(a) > 2]])))   # px per 5 cm
+    expect = (s.body_x[41 * 5] - s.body_x[40 * 5]) / plots.GROUND_TICK_M * spacing
+    assert expect > 3                                    # the body moved several pixels
+    shifts = [sh for sh in range(1, int(spacing))
+              if (np.roll(cols[0], -sh) & cols[1]).sum() > 0.8 * cols[1].sum()]
+    assert shifts and abs(np.mean(shifts) - expect) <= 2.0, (shifts, expect)
+
+
+def test_gif_of_the_default_run_is_small(tmp_path):
+    """walk.gif of the default scenario (20 s, 0.12 m/s, flat): 800 px wide, real time,
+    under 1.5 MB."""
+    from walknet_sim import scenario, simulation
+
+    d = tmp_path / "default"
+    simulation.run_scenario(scenario.from_dict({"output": {"video": False}}), d, pictures=False)
+    p = plots.make_animation(d)
+    img = Image.open(p)
+    assert img.size == (800, 400)
+    assert img.n_frames == 200 and img.info["duration"] == 100    # 10 frames per s, 20 s
+    assert p.stat().st_size < 1.5e6, p.stat().st_size
+
+
+def test_mp4_is_readable(run_dir, tmp_path):
+    """walk.mp4 through the ffmpeg of imageio-ffmpeg: H.264 that ffmpeg reads back with every
+    frame, the size and the rate asked for, and the same pictures as the GIF."""
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    p = plots.make_animation(run_dir, path=tmp_path / "walk.mp4", fmt="mp4")
+    reader = imageio_ffmpeg.read_frames(str(p))
+    meta = next(reader)
+    assert meta["size"] == (800, 400) and meta["fps"] == pytest.approx(plots.MP4_FPS)
+    assert meta["codec"].startswith("h264")
+    frames = [np.frombuffer(f, np.uint8).reshape(400, 800, 3) for f in reader]
+    assert len(frames) == int(6.0 * plots.MP4_FPS)
+    assert frames[0].std() > 10 and np.abs(frames[0].astype(int) - frames[25]).mean() > 0.5
+    # the state boxes: at 1.5 s (only R1 swings in only_one_leg_swings) is for the GIF test;
+    # here: the picture is the GIF's (grey levels within the codec's error)
+    g = plots.make_animation(run_dir, path=tmp_path / "walk.gif", fps=plots.MP4_FPS)
+    gif = Image.open(g)
+    gif.seek(30)
+    diff = np.abs(np.asarray(gif.convert("L"), float) -
+                  np.asarray(Image.fromarray(frames[30]).convert("L"), float))
+    assert np.median(diff) < 3 and diff.mean() < 12
+
+
+def test_video_formats_of_the_scenario_key():
+    assert plots.video_formats(True) == ("gif",)       # older scenarios: video = true
+    assert plots.video_formats(False) == ()
+    assert plots.video_formats("mp4") == ("mp4",) and plots.video_formats("both") == ("gif", "mp4")
+    with pytest.raises(ValueError):
+        plots.video_formats("avi")
+
+
+def test_make_all_reports_progress_to_the_end(run_dir):
+    calls = []
+    paths = plots.make_all(run_dir, video="both", progress=lambda *a: calls.append(a))
+    assert [p.name for p in paths] == ["gait.png", "positions.png", "frames.png", "walk.gif",
+                                       "walk.mp4"]
+    done = [c[0] for c in calls]
+    total = {c[1] for c in calls}
+    assert len(total) == 1 and done == sorted(done) and done[0] == 0
+    assert calls[-1] == (total.pop(), calls[-1][1], "done") and done[-1] == calls[-1][1]
+    whats = [c[2] for c in calls]
+    for name in ("gait.png", "positions.png", "frames.png", "walk.gif", "walk.mp4"):
+        assert name in whats
+    assert whats.count("walk.gif") >= 60                     # a call per animation frame
+
+
+def test_tqdm_progress_carries_the_runs_bar_to_the_end(run_dir):
+    import io
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=500, file=io.StringIO())
+    bar.update(500)                                           # the loop's ticks
+    seen = []
+    hook = plots.tqdm_progress(bar)
+    plots.make_all(run_dir, video=False, progress=lambda *a: (hook(*a), seen.append(bar.n)))
+    assert bar.total == 500 + 3 * plots.PNG_COST and bar.n == bar.total
+    assert seen == sorted(seen) and seen[0] == 500
+    bar.close()
+
+
 def test_animation_frame_cap(run_dir, tmp_path):
     p = plots.make_animation(run_dir, path=tmp_path / "short.gif", fps=20, max_frames=50)
     img = Image.open(p)
@@ -228,3 +405,58 @@ def test_make_all(run_dir):
     paths = plots.make_all(run_dir, video=False)
     assert [p.name for p in paths] == ["gait.png", "positions.png", "frames.png"]
     assert all(p.stat().st_size > 5000 for p in paths)
+
+
+def fault_run(tmp_path, faults, duration=6.0):
+    d = tmp_path / "faults"
+    sy.write_run(d, sy.ideal_series("tripod", duration), can_log=False)
+    full = [dict({"p": None, "leg": None, "t_s": 0.0, "duration_s": None, "ticks": None,
+                  "rate_hz": None}, **f) for f in faults]     # as scenario.json writes them
+    (d / "scenario.json").write_text(json.dumps({"fault": full}))
+    return d
+
+
+def hatched_rows(ax):
+    """{(kind colour, y of the row)} of the fault spans drawn in the footfall axes."""
+    out = set()
+    for c in ax.collections:
+        if c.get_hatch():
+            for path in c.get_paths():
+                y = float(np.mean(path.vertices[:, 1]))
+                out.add((tuple(np.round(c.get_facecolor()[0][:3], 3)), round(y)))
+    return out
+
+
+def test_gait_names_a_whole_run_fault_in_the_title_instead_of_hatching(tmp_path):
+    d = fault_run(tmp_path, [{"kind": "loss", "p": 0.1}])
+    fig = plots.gait_figure(d)
+    ax = fig.axes[0]
+    assert "fault over the whole run: loss p=0.1 to every node" in ax.get_title()
+    assert not hatched_rows(ax)                         # no row hatched for it
+    # a fault of part of the run on every leg (burst) is hatched on every row
+    d = fault_run(tmp_path, [{"kind": "burst", "t_s": 2.0, "duration_s": 0.5}])
+    ax = plots.gait_figure(d).axes[0]
+    assert "whole run" not in ax.get_title()
+    assert {y for _, y in hatched_rows(ax)} == set(range(6))
+
+
+def test_gait_marks_a_reset_and_tells_the_fault_kinds_apart(tmp_path):
+    d = fault_run(tmp_path, [{"kind": "reset", "leg": "R2", "t_s": 2.0},
+                             {"kind": "silent", "leg": "L1", "t_s": 3.0, "duration_s": 1.0},
+                             {"kind": "deaf", "leg": "R3", "t_s": 1.0, "duration_s": 1.0}])
+    fig = plots.gait_figure(d)
+    ax = fig.axes[0]
+    rows = hatched_rows(ax)
+    colour = lambda kind: tuple(np.round(to_rgb(plots.FAULT_STYLE[kind][0]), 3))  # noqa: E731
+    assert rows == {(colour("silent"), 5), (colour("deaf"), 0)}   # L1 top row, R3 bottom row
+    # the reset: a vertical mark on R2's row (y = 1) at t = 2 s, with a marker
+    marks = [ln for ln in ax.lines if ln.get_color() == plots.RESET_COLOUR]
+    assert any(list(ln.get_xdata()) == [2.0, 2.0] and 0.5 < np.mean(ln.get_ydata()) < 1.5
+               for ln in marks)
+    assert any(ln.get_marker() == "v" for ln in marks)
+    # one legend entry per kind, each in words, the reset with its own marker
+    labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert "silent L1: transmitter dead" in labels and "deaf R3: receiver dead" in labels
+    assert "reset R2: MCU restarts" in labels
+    assert len({plots.FAULT_STYLE[k][:2] for k in plots.FAULT_STYLE}) == len(plots.FAULT_STYLE)
+    assert plots.plot_gait(d).stat().st_size > 10_000
