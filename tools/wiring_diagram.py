@@ -8,8 +8,9 @@ The pins come from firmware/port/stm32f103/pins.h, the one table that the port's
 drift from the firmware: change a pin there and run this again. The drawing shows the Blue
 Pill, the 3.3 V CAN transceiver (SN65HVD230 or TJA1051/3) on the bus with its 120 ohm
 terminations at both ends, the three servos on their own power supply (apart from the logic
-supply, grounds joined at one point), the three joint potentiometers, the foot switch and
-the LED.
+supply; the grounds joined at one marked point, the servo supply's minus terminal), the
+three joint potentiometers, the foot switch and the LED; arrows on the CAN wires show which
+way each signal goes (the transceiver's RXD drives PA11, PA12 drives its TXD).
 """
 import argparse
 import re
@@ -58,6 +59,12 @@ def dot(ax, x, y, color="black"):
     ax.plot([x], [y], "o", ms=4, color=color)
 
 
+def arrow(ax, start, end, color="black"):
+    """An arrowhead on a wire, pointing the way the signal goes."""
+    ax.annotate("", xy=end, xytext=start, arrowprops=dict(arrowstyle="-|>", color=color, lw=1.4,
+                                                          mutation_scale=12, shrinkA=0, shrinkB=0))
+
+
 def resistor(ax, x, y, w, label, vertical=False):
     if vertical:
         ax.add_patch(Rectangle((x - 0.09, y - w / 2), 0.18, w, fc="white", ec="black", lw=1.2))
@@ -67,7 +74,8 @@ def resistor(ax, x, y, w, label, vertical=False):
         ax.text(x, y + 0.2, label, ha="center", va="bottom", fontsize=8)
 
 
-def draw(pins, out):
+def figure(pins):
+    """The wiring diagram as a matplotlib figure (draw() saves it)."""
     fig, ax = plt.subplots(figsize=(15, 10.5))
     ax.set_xlim(0, 15)
     ax.set_ylim(-0.6, 10.6)
@@ -136,8 +144,15 @@ def draw(pins, out):
     p_tx, _f, _t = pins["CAN_TX"]
     wire(ax, [(bx + bw, right["CAN_RX"]), (9.2, right["CAN_RX"]), (9.2, ty + 0.35), (tx, ty + 0.35)], col["can"])
     wire(ax, [(bx + bw, right["CAN_TX"]), (9.35, right["CAN_TX"]), (9.35, ty + 0.15), (tx, ty + 0.15)], col["can"])
-    ax.text(tx + 0.08, ty + 0.35, f"RXD <- {p_rx}", fontsize=7, va="center")
+    # the direction of each signal: the transceiver's RXD drives PA11, PA12 drives its TXD
+    arrow(ax, (9.2, right["CAN_RX"]), (bx + bw + 0.15, right["CAN_RX"]), col["can"])
+    arrow(ax, (9.35 - 0.05, ty + 0.15), (tx - 0.02, ty + 0.15), col["can"])
+    ax.text(tx + 0.08, ty + 0.35, f"RXD -> {p_rx}", fontsize=7, va="center")
     ax.text(tx + 0.08, ty + 0.15, f"TXD <- {p_tx}", fontsize=7, va="center")
+    ax.text(bx + bw + 0.2, right["CAN_RX"] + 0.08, "received bits", fontsize=6.5, va="bottom",
+            color=col["can"])
+    ax.text(bx + bw + 0.2, right["CAN_TX"] - 0.08, "sent bits", fontsize=6.5, va="top",
+            color=col["can"])
     ax.text(tx + tw - 0.08, ty + 0.25, "3V3, GND\nRs/S to GND", fontsize=7, ha="right", va="center")
     bus_h, bus_l = 9.9, 9.5
     wire(ax, [(0.8, bus_h), (14.2, bus_h)], col["can"], lw=2.2)
@@ -170,29 +185,52 @@ def draw(pins, out):
         wire(ax, [(sx + sw, y - 0.1), (servo_g_x, y - 0.1)], col["gnd"])
         dot(ax, servo_v_x, y + 0.1, col["servo"])
         dot(ax, servo_g_x, y - 0.1, col["gnd"])
-    low = right["SERVO_GAMMA"] - 0.1
-    wire(ax, [(servo_v_x, right["SERVO_ALPHA"] + 0.1), (servo_v_x, 1.5)], col["servo"], lw=2)
-    wire(ax, [(servo_g_x, right["SERVO_ALPHA"] - 0.1), (servo_g_x, 0.75)], col["gnd"], lw=2)
+    wire(ax, [(servo_v_x, right["SERVO_ALPHA"] + 0.1), (servo_v_x, 1.75)], col["servo"], lw=2)
+    wire(ax, [(servo_g_x, right["SERVO_ALPHA"] - 0.1), (servo_g_x, 0.75), (11.6, 0.75)], col["gnd"], lw=2)
     box(ax, 11.2, 1.0, 2.9, 1.15, "servo supply", "5-6 V, 2-3 A per leg, own\nregulator/battery, 1000 uF near servos",
         "#fdebd0")
-    wire(ax, [(14.1, 1.5), (servo_v_x, 1.5)], col["servo"], lw=2)
+    wire(ax, [(14.1, 1.75), (servo_v_x, 1.75)], col["servo"], lw=2)
+    ax.text(14.2, 1.8, "+", fontsize=9, ha="center", va="bottom", weight="bold")
     ax.text(servo_v_x - 0.05, 2.3, "V+ servo", rotation=90, fontsize=7.5, color=col["servo"], ha="right")
+    ax.text(servo_g_x + 0.07, 2.3, "servo GND (return current)", rotation=90, fontsize=7.5,
+            color=col["gnd"], ha="left")
 
     # --- logic supply and the one ground point (bottom) ---
     box(ax, 7.6, -0.55, 3.2, 1.0, "logic supply", "5 V to the Blue Pill 5V pin\n(on-board 3.3 V regulator)",
         "#fadbd8")
     wire(ax, [(9.2, 0.45), (9.2, 1.15), (4.8, 1.15), (4.8, by + 0.55), (bx, by + 0.55)], col["logic"])
-    wire(ax, [(gnd_x, 0.9), (gnd_x, 0.75), (servo_g_x, 0.75)], col["gnd"], lw=2)
-    wire(ax, [(4.6, 0.75), (4.6, by + 0.2), (bx, by + 0.2)], col["gnd"])
-    dot(ax, 4.6, 0.75, col["gnd"])
-    wire(ax, [(8.4, 0.45), (8.4, 0.75)], col["gnd"])
-    dot(ax, 8.4, 0.75, col["gnd"])
-    ax.text(4.4, 0.6, "GND: servo, logic and bus grounds joined at ONE point;\n"
-            "servo current never flows through the Blue Pill", ha="right", va="top", fontsize=7.5)
+    # the logic ground (sensors, Blue Pill, transceiver, logic supply) runs to the one ground
+    # point; the servo ground reaches it only through the servo supply's minus terminal
+    star_x, star_y = 11.6, 0.75
+    wire(ax, [(gnd_x, 0.9), (gnd_x, star_y), (star_x, star_y)], col["gnd"], lw=2)
+    wire(ax, [(4.6, star_y), (4.6, by + 0.2), (bx, by + 0.2)], col["gnd"])
+    dot(ax, 4.6, star_y, col["gnd"])
+    wire(ax, [(8.4, 0.45), (8.4, star_y)], col["gnd"])
+    dot(ax, 8.4, star_y, col["gnd"])
+    wire(ax, [(star_x, 1.0), (star_x, star_y)], col["gnd"], lw=2)
+    ax.text(star_x + 0.08, 0.92, "-", fontsize=12, ha="left", va="center", weight="bold")
+    ax.text(13.0, 0.8, "servo GND", fontsize=7.5, ha="center", va="bottom", color=col["gnd"])
+    ax.text(10.0, 0.8, "logic GND", fontsize=7.5, ha="center", va="bottom", color=col["gnd"])
+    ax.plot([star_x], [star_y], "o", ms=11, mfc="white", mec="black", mew=2.2, zorder=5)
+    ax.plot([star_x], [star_y], "o", ms=4, color="black", zorder=6)
+    for i, half in enumerate((0.22, 0.14, 0.06)):  # the ground symbol under the point
+        y = star_y - 0.2 - 0.08 * i
+        ax.plot([star_x - half, star_x + half], [y, y], color="black", lw=1.6)
+    ax.plot([star_x, star_x], [star_y, star_y - 0.2], color="black", lw=1.6)
+    ax.text(star_x + 0.3, star_y - 0.12, "THE single ground point (at the servo supply's minus):\n"
+            "the only place where the servo ground meets the logic and bus grounds", ha="left",
+            va="top", fontsize=7.5, weight="bold")
+    ax.text(4.4, 0.6, "logic GND (sensors, Blue Pill, transceiver = bus ground, logic supply);\n"
+            "servo current never flows through it or the Blue Pill", ha="right", va="top", fontsize=7.5)
     ax.text(0.6, -0.45, f"Pin map from {PINS_H.relative_to(ROOT)} (tools/wiring_diagram.py)", fontsize=7,
             color="#666")
+    return fig
+
+
+def draw(pins, out):
+    fig = figure(pins)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    fig.savefig(out, dpi=110, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
 
 

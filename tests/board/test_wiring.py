@@ -41,3 +41,38 @@ def test_docs_pin_table_is_the_code():
         if len(cells) == 4 and cells[0].isupper() and cells[1].startswith("P"):
             rows[cells[0]] = tuple(cells[1:])
     assert rows == wiring_diagram.read_pins()
+
+
+def _texts(fig):
+    return [t.get_text() for ax in fig.axes for t in ax.texts]
+
+
+def test_can_signals_point_the_way_they_flow():
+    """The transceiver's RXD drives PA11 (CAN_RX), PA12 (CAN_TX) drives its TXD: the labels
+    say so, and an arrowhead on each wire points from the driver to the receiver."""
+    import matplotlib.pyplot as plt
+
+    pins = wiring_diagram.read_pins()
+    fig = wiring_diagram.figure(pins)
+    try:
+        texts = _texts(fig)
+        assert f"RXD -> {pins['CAN_RX'][0]}" in texts and f"TXD <- {pins['CAN_TX'][0]}" in texts
+        assert not any("RXD <-" in t for t in texts)
+        ax = fig.axes[0]
+        arrows = [a for a in ax.texts if getattr(a, "arrow_patch", None) is not None]
+        heads = [(a.xy, a.xyann) for a in arrows]      # (tip, tail) in data coordinates
+        # CAN_RX: the tip at the Blue Pill's side (left of the tail), CAN_TX: at the transceiver's
+        assert any(tip[0] < tail[0] for tip, tail in heads)
+        assert any(tip[0] > tail[0] for tip, tail in heads)
+    finally:
+        plt.close(fig)
+
+
+def test_the_single_ground_point_is_marked():
+    import matplotlib.pyplot as plt
+
+    fig = wiring_diagram.figure(wiring_diagram.read_pins())
+    try:
+        assert any("single ground point" in t for t in _texts(fig))
+    finally:
+        plt.close(fig)
