@@ -128,6 +128,23 @@ def test_flags_override_the_scenario_file(tmp_path):
     assert sc.output.video is False
 
 
+def test_video_flag_and_key(tmp_path):
+    """--video gif|mp4|both sets output.video; the key takes true (= gif, older scenarios),
+    false or one of those names, and refuses anything else naming the key."""
+    f = tmp_path / "s.toml"
+    f.write_text('[output]\nvideo = true\n')
+    for flag in ("gif", "mp4", "both"):
+        args = cli._parser().parse_args(["run", "--scenario", str(f), "--video", flag])
+        assert cli._scenario_from_args(args).output.video == flag
+    assert cli._scenario_from_args(cli._parser().parse_args(["run", "--scenario", str(f)])).output.video is True
+    with pytest.raises(SystemExit):
+        cli._parser().parse_args(["run", "--video", "mp4", "--no-video"])
+    with pytest.raises(scenario.ScenarioError, match="output.video"):
+        scenario.from_dict({"output": {"video": "avi"}})
+    with pytest.raises(scenario.ScenarioError, match="output.video"):
+        scenario.from_dict({"output": {"video": 1}})
+
+
 def test_can_log_reads_with_can_utils(short_run):
     """can.log is candump -L text that the can-utils converters take as it is."""
     import shutil
