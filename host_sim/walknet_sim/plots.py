@@ -1,20 +1,27 @@
-"""Pictures of a run: gait.png, positions.png, frames.png and walk.gif (or walk.mp4).
+"""Pictures of a run: gait.png, positions.png, frames.png and walk.gif / walk.mp4.
 
 - gait.png: footfall diagram as in Fig 7 of the paper: one row per leg, L1 L2 L3 R1 R2 R3 from
   the top, a black bar for every return stroke (swing flag = 1); under it a strip with the
-  frame-wise gait class; the title gives the speed and the gait fractions.
+  frame-wise gait class; the title gives the speed and the gait fractions and names a fault
+  that acts over the whole run; a fault of part of the run is hatched where it acts, each kind
+  (docs/faults.md) in its own colour and hatch, a reset is a marker; held legs hatched red.
 - positions.png: foot x (relative to the hip, body frame) of every leg over time with the PEP
   and AEP the leg used, swing shaded.
-- frames.png: superimposed side-view frames as in Fig 8, one panel per side (left legs above,
-  right legs below): the body and that side's legs as stick figures every 0.1 s or more (the body
-  every third of those), swing legs red and dashed, stance legs blue and solid, that side's ground
-  profile beneath, over a chosen time window (default about two step cycles mid-run).
-- walk.gif: side-view animation, 800 x 400 px, real-time playback, camera following the body, legs
-  coloured by state (red swing, blue stance), a footfall strip of the last 3 s with a state box
-  per leg, the time (mp4 through ffmpeg when asked for and available).
-Every function takes a run directory (trace.csv, robot.json, terrain.json, summary.json if
-there) or an already loaded RunData. Only the Agg canvas is used (no pyplot state), and PNGs are
-written without a software tag, so the same data give the same bytes. Units: s, m (mm on axes).
+- frames.png: side views as in Fig 8 as small multiples: up to FRAMES_MAX frames, each a whole
+  robot (body and that side's legs, swing red and dashed, stance blue and solid, a dot where a
+  foot touches the ground) on the ground it stood on, with its time; the robots stand side by
+  side in time order, each about its own body centre, so that none overlaps another; a panel
+  per side (left legs above, right legs below) for each row of FRAMES_PER_ROW frames.
+- walk.gif / walk.mp4: side-view animation, 800 x 400 px, real-time playback, camera following
+  the body, ground marks every 5 cm that move with the world, legs coloured by state (red
+  swing, blue stance), a footfall strip swept in pages of 3 s with a state box per leg, the
+  time. The GIF (GIF_FPS, about 1.4 MB for the default 20 s) is small; the MP4 (MP4_FPS,
+  H.264 through imageio-ffmpeg's ffmpeg) is smooth.
+make_all draws them all, reporting progress(done, total, what) if given a callable.
+Every function takes a run directory (trace.csv, robot.json, terrain.json, summary.json,
+scenario.json if there) or an already loaded RunData. Only the Agg canvas is used (no pyplot
+state), and PNGs are written without a software tag, so the same data give the same bytes.
+Units: s, m (mm on axes).
 """
 
 from __future__ import annotations
@@ -747,7 +754,7 @@ def make_animation(run: Any, path=None, fps: float | None = None, max_frames: in
     MP4_FPS for an MP4 by default; max_frames caps the frames (a longer run is sampled more
     sparsely, still in real time). Drawn by blitting: the static parts (axes, labels) once,
     each frame only what moves. The GIF: one fixed palette, the moving parts drawn without
-    antialiasing, each frame only the pixels that changed (about 1.2 MB for the default 20 s);
+    antialiasing, each frame only the pixels that changed (about 1.4 MB for the default 20 s);
     the MP4: H.264, yuv420p, antialiased. progress(done, total) after each frame."""
     import matplotlib
     from matplotlib.collections import LineCollection
