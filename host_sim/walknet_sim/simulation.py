@@ -542,6 +542,16 @@ def clear_run_dir(out_dir: Path) -> None:
             pass
 
 
+def _picture_bar(n_ticks: int):
+    """The run's progress bar goes on over the pictures and the animation (plots.make_all
+    adds their steps to its total)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=n_ticks, initial=n_ticks, unit="step", desc="walknet-sim pictures", leave=False)
+
+
 def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: bool = True,
                  notify: Optional[Callable[[str], None]] = None) -> dict:
     """Run a scenario into out_dir (the files of an earlier run there removed first) and
@@ -573,14 +583,19 @@ def run_scenario(sc: Scenario, out_dir: Path, progress: bool = False, pictures: 
             if summary["error"] == INTERRUPTED:
                 say(f"interrupted at {summary['sim_time_s']:.2f} s; the data are written; drawing the pictures "
                     "of what ran (Ctrl-C again skips them)")
+            bar = _picture_bar(r.n_ticks) if progress else None
             try:
-                plots.make_all(out_dir, video=sc.output.video, frames_window=window)
+                plots.make_all(out_dir, video=sc.output.video, frames_window=window,
+                               progress=plots.tqdm_progress(bar) if bar is not None else None)
             except KeyboardInterrupt:
                 skipped = ("pictures " + ("terminated (SIGTERM)" if errors.stopped_by() == signal.SIGTERM
                                           else "interrupted") + " while they were drawn: only those in the "
                            "run directory were finished")
             except Exception as e:  # the data are written; a picture that fails must not hide them
                 skipped = f"pictures failed: {type(e).__name__}: {' '.join(str(e).split())}"
+            finally:
+                if bar is not None:
+                    bar.close()
         if skipped:
             warnings.append(skipped)
             say(f"warning: {skipped}")
