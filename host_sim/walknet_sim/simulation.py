@@ -375,7 +375,6 @@ class Run:
                             blocks.append(rows[:buffered].copy())
                             buffered = 0
                         sniffer.poll(None)
-                        self.ticks_done = k + 1
                         if self.on_sample is not None:
                             self.on_sample(k)
                         if bar is not None:
@@ -395,6 +394,7 @@ class Run:
             finally:
                 if gc_was_enabled:
                     gc.enable()
+                self.ticks_done = plant.steps * step_us // period_us  # the time the physics reached
                 self._flush(trace, rows, buffered)
                 blocks.append(rows[:buffered].copy())
                 sniffer.poll(None)

@@ -18,7 +18,7 @@ def log_lines(run_dir):
 
 
 def test_host_with_board_io_and_boards_agree_on_can_log(tmp_path):
-    base = {"duration_s": 2.0, "output": {"video": False}}
+    base = {"duration_s": 2.0, "output": {"video": False}, "timing": {"mode": "lockstep"}}  # bit for bit: one tick for all
     host = run_scenario(scenario.from_dict({**base, "firmware": {"board_io": True}}), tmp_path / "host",
                         pictures=False)
     board = run_scenario(scenario.from_dict({**base, "firmware": {"backend": "board"}}), tmp_path / "board",
@@ -37,7 +37,7 @@ def test_host_with_board_io_and_boards_agree_on_can_log(tmp_path):
 
 def test_board_io_is_a_different_run_from_the_plain_host(tmp_path):
     """The quantisation is real: the plain host run differs from the board_io run."""
-    base = {"duration_s": 1.0, "output": {"video": False}}
+    base = {"duration_s": 1.0, "output": {"video": False}, "timing": {"mode": "lockstep"}}  # bit for bit: one tick for all
     plain = run_scenario(scenario.from_dict(base), tmp_path / "plain", pictures=False)
     io = run_scenario(scenario.from_dict({**base, "firmware": {"board_io": True}}), tmp_path / "io", pictures=False)
     assert plain["error"] is None and io["error"] is None

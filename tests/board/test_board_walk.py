@@ -88,7 +88,7 @@ def test_watchdog_resets_a_stuck_board_and_it_rejoins(fw):
 
 
 def test_emulated_boards_walk_like_the_host_build(tmp_path):
-    base = {"duration_s": 3.0, "output": {"video": False}}
+    base = {"duration_s": 3.0, "output": {"video": False}, "timing": {"mode": "lockstep"}}  # bit for bit: one tick for all
     host = run_scenario(scenario.from_dict(base), tmp_path / "host", pictures=False)
     board = run_scenario(scenario.from_dict({**base, "firmware": {"backend": "board"}}), tmp_path / "board",
                          pictures=False)

@@ -125,7 +125,8 @@ def test_walknet_flash_updates_six_emulated_boards_and_they_walk(new_build, tmp_
     # the boards as the update left them, booted from their flash, walk in the simulator
     monkeypatch.setattr(network, "FLASH_DUMPS", after)
     res = run_scenario(scenario.from_dict({"duration_s": 2.0, "output": {"video": False},
-                                           "firmware": {"backend": "board"}}), tmp_path / "walk", pictures=False)
+                                           "firmware": {"backend": "board"}, "timing": {"mode": "lockstep"}}),
+                       tmp_path / "walk", pictures=False)
     assert res["error"] is None and res["falls"] == 0
     assert all(n >= 1 for n in res["steps_per_leg"].values()) and sum(res["steps_per_leg"].values()) >= 10, res
     log = [(int(i, 16), bytes.fromhex(d)) for i, d in

@@ -91,7 +91,9 @@ def test_a_swing_that_hurries_stops_the_delay_of_a_long_hold_from_going_round(tm
 
     got = {}
     for hurry_max in (1.0, None):
-        data = {"duration_s": 18.0, "speed_mps": 0.22, "output": QUIET, "start": {"mode": "random", "seed": 1}}
+        # the case as it was found, in lockstep (on six clocks the same seed is another walk)
+        data = {"duration_s": 18.0, "speed_mps": 0.22, "output": QUIET, "start": {"mode": "random", "seed": 1},
+                "timing": {"mode": "lockstep"}}
         if hurry_max is not None:
             data["controller"] = {"movement": {"hurry_max": hurry_max}}
         out = tmp_path / str(hurry_max)
@@ -154,8 +156,11 @@ def test_a_start_that_ties_the_contralateral_pairs_is_parted_by_rule1_one_tick_a
     of the tick before. Without rule 1 one tick ahead (r1_yield = 0) the pairs part only slowly
     (at 0.25 m/s not within 5 steps); with it the walk is regular within 5 steps and sooner.
     (The random start of experiment 4 that first showed the tie, seed 99 at 0.05 m/s, no
-    longer ties with the faster swing of the hurry's version.)"""
-    rows = _rows({"base": {"duration_s": 20.0, "speed_mps": 0.25, "output": QUIET, "start": {"mode": "same-x"}},
+    longer ties with the faster swing of the hurry's version.) In lockstep by name: a tie in
+    one tick is what lockstep time makes; on six clocks the legs' phases part the pairs
+    (docs/timing.md)."""
+    rows = _rows({"base": {"duration_s": 20.0, "speed_mps": 0.25, "output": QUIET, "start": {"mode": "same-x"},
+                           "timing": {"mode": "lockstep"}},
                   "grid": {"controller.coordination.r1_yield": [0, 1]}}, tmp_path)
     by = {r["controller.coordination.r1_yield"]: r for r in rows}
     assert not starts.success(by[0]), by[0]["steps_to_regular"]

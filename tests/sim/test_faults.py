@@ -192,21 +192,26 @@ def test_ten_percent_loss_walks_on_with_the_same_gait(tmp_path, v):
     assert lossy["body_distance_m"] == pytest.approx(base["body_distance_m"], rel=0.05)
 
 
+@pytest.mark.parametrize("mode", ["lockstep", "async"])
 @pytest.mark.parametrize("kind", ["silent", "bus_off"])
-def test_stale_neighbour_detected_within_three_ticks_and_rejoins(tmp_path, kind):
+def test_stale_neighbour_detected_within_three_ticks_and_rejoins(tmp_path, kind, mode):
     t0, t1 = 4.0, 5.0
-    _, ref, _ = _run(tmp_path, "ref", duration_s=9.0)
-    summary, s, tables = _run(tmp_path, kind, duration_s=9.0,
+    timing = {"mode": mode}
+    _, ref, _ = _run(tmp_path, "ref", duration_s=9.0, timing=timing)
+    summary, s, tables = _run(tmp_path, kind, duration_s=9.0, timing=timing,
                               fault=[{"kind": kind, "leg": "R2", "t_s": t0, "duration_s": t1 - t0}])
     k0, k1 = round(t0 * 100), round(t1 * 100)
+    # On six clocks R2's last frame may leave up to one period before t0 and a receiver takes
+    # a frame at its own next tick: one tick more each way than in lockstep (docs/faults.md).
+    late = 0 if mode == "lockstep" else 1
     assert all("R2" in tables[k0 - 1][leg] for leg in OTHERS)
     for leg in OTHERS:
         first = next(k for k in range(k0, k1) if "R2" not in tables[k][leg])
-        assert first - k0 <= 3, (leg, first - k0)
+        assert first - k0 <= 3 + late, (leg, first - k0)
         # stale for the rest of the fault: R2 has no influence on any leg's coordination
         assert all("R2" not in tables[k][leg] for k in range(first, k1))
         back = next(k for k in range(k1, len(tables)) if "R2" in tables[k][leg])
-        assert back - k1 <= 2, (leg, back - k1)
+        assert back - k1 <= 2 + late, (leg, back - k1)
     assert summary["falls"] == 0
     assert all(summary["faults"]["nodes"][leg]["stale"] >= 1 for leg in OTHERS)
     if kind == "bus_off":

@@ -124,9 +124,11 @@ def test_same_arguments_give_a_byte_identical_can_log(tmp_path):
 
 def test_python_can_virtual_bus_gives_the_same_log(tmp_path):
     """The lockstep bus is only faster: on python-can's own virtual interface the frames
-    and their order are the same."""
-    _, out_a = _run(tmp_path, "sim", duration_s=3.0)
-    _, out_b = _run(tmp_path, "virtual", duration_s=3.0, bus={"interface": "virtual"})
+    and their order are the same. (In lockstep by name: asynchronously, walknet-sim carries
+    frames in bus time and virtual delivers them as they are sent, so the logs differ.)"""
+    lock = {"mode": "lockstep"}
+    _, out_a = _run(tmp_path, "sim", duration_s=3.0, timing=lock)
+    _, out_b = _run(tmp_path, "virtual", duration_s=3.0, bus={"interface": "virtual"}, timing=lock)
     assert (out_a / "can.log").read_bytes() == (out_b / "can.log").read_bytes()
 
 
@@ -212,28 +214,35 @@ def test_walks_over_uneven_ground(tmp_path, terrain):
     assert summary["body_distance_m"] > 0.8 * MEDIUM * 20.0  # it got past the feature
 
 
+@pytest.mark.parametrize("mode", ["lockstep", "async"])
 @pytest.mark.parametrize("at_tick", [150, 1])
-def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch, at_tick):
+def test_a_crashed_run_keeps_its_logs(tmp_path, monkeypatch, at_tick, mode):
     import json
 
     from walknet_sim import plant as plant_mod
 
     calls = {"n": 0}
-    step = plant_mod.Plant.step
+    step = plant_mod.Plant._physics_step
+    # the first physics step of control tick at_tick - 1 (5 steps of 2 ms to a tick)
 
-    def failing(self, dt):
+    def failing(self, targets, q):
         calls["n"] += 1
-        if calls["n"] == at_tick:
+        if calls["n"] == 5 * (at_tick - 1) + 1:
             raise RuntimeError("physics exploded")
-        step(self, dt)
+        step(self, targets, q)
 
-    monkeypatch.setattr(plant_mod.Plant, "step", failing)
+    monkeypatch.setattr(plant_mod.Plant, "_physics_step", failing)
     out = tmp_path / "crash"
-    summary = run_scenario(scenario.from_dict({"duration_s": 5.0, "output": {"video": False}}), out)
+    summary = run_scenario(scenario.from_dict({"duration_s": 5.0, "output": {"video": False},
+                                               "timing": {"mode": mode}}), out)
     assert "physics exploded" in summary["error"]
     lines = (out / "trace.csv").read_text().splitlines()
     assert len(lines) == 1 + at_tick * 6  # header and every tick that ran
-    assert len((out / "can.log").read_text().splitlines()) >= at_tick * 6
+    log = (out / "can.log").read_text().splitlines()
+    # lockstep: the frames of every tick that ran; async: of every leg's ticks before the
+    # physics stopped at (at_tick - 1) x 10 ms (a leg's first tick is at its phase)
+    assert len(log) >= (at_tick if mode == "lockstep" else at_tick - 1) * 6
+    assert all(float(line.split(")")[0][1:]) <= at_tick * 0.01 for line in log)
     on_disk = json.loads((out / "summary.json").read_text())
     assert on_disk["error"] == summary["error"]
     assert on_disk["sim_time_s"] == pytest.approx((at_tick - 1) * 0.01)
