@@ -53,8 +53,10 @@ def test_a_bad_sweep_is_refused_before_any_run_naming_the_key(spec, named):
 
 
 def test_rows_match_walknet_sim_run_resume_and_failures(tmp_path: Path):
-    spec = {"base": SHORT, "grid": {"speed_mps": [0.1, 0.2],
-                                     "bus.interface": ["walknet-sim", "no-such-interface"]}}
+    # lockstep: an asynchronous run refuses a wall-clock interface before the sweep starts;
+    # here the unknown interface must fail in its run, as python-can refuses to open it
+    spec = {"base": dict(SHORT, timing={"mode": "lockstep"}),
+            "grid": {"speed_mps": [0.1, 0.2], "bus.interface": ["walknet-sim", "no-such-interface"]}}
     sw = Sweep(spec)
     assert len(sw.runs) == 4
     rows = run_sweep(sw, tmp_path / "sweep", workers=2, progress=False)
@@ -71,7 +73,8 @@ def test_rows_match_walknet_sim_run_resume_and_failures(tmp_path: Path):
         assert col in table[0], col
     # a row's metrics are those of `walknet-sim run` with the same settings
     row = next(r for r in ok if r["speed_mps"] == 0.2)
-    summary = run_scenario(scenario.from_dict(dict(SHORT, speed_mps=0.2)), tmp_path / "single", pictures=False)
+    summary = run_scenario(scenario.from_dict(dict(spec["base"], speed_mps=0.2)), tmp_path / "single",
+                           pictures=False)
     single = flatten_metrics(summary)
     for k, v in single.items():
         if k in VOLATILE:
