@@ -32,10 +32,12 @@ step() { # name command...: run one check, record its time and exit status
     [ $r -eq 0 ] || { rc=1; tail -20 "$RESULTS/$name.out"; }
 }
 sim_pair() { # the same scenario on the kernel bus and on the lockstep bus, in parallel
-    "$SIM" run --duration "$SIM_S" --no-pictures --no-progress --out "$RESULTS/sim_lockstep" \
+    # (--timing lockstep on both: the kernel bus cannot carry an asynchronous run's bus time,
+    # and check 3 compares the two logs byte for byte)
+    "$SIM" run --duration "$SIM_S" --no-pictures --no-progress --timing lockstep --out "$RESULTS/sim_lockstep" \
         > "$RESULTS/sim_lockstep.txt" 2>&1 &
     lp=$!
-    "$SIM" run --duration "$SIM_S" --no-pictures --no-progress --bus-interface socketcan \
+    "$SIM" run --duration "$SIM_S" --no-pictures --no-progress --timing lockstep --bus-interface socketcan \
         --bus-channel vcan1 --out "$RESULTS/sim_socketcan" > "$RESULTS/sim_socketcan.txt" 2>&1
     sr=$?
     wait $lp
