@@ -8,12 +8,33 @@ EXPERIMENTS ?=
 EXP_WORKERS ?=
 EXP_ARGS = $(if $(EXPERIMENTS),--only $(EXPERIMENTS)) $(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
 
-.PHONY: experiments experiments-quick
+#   TIMING=stress|lockstep    the nodes' clocks (default realistic; docs/timing.md), into
+#                             out/experiments/<setting>/
+#   make experiments-timing   experiments 2-6 at the other two settings too, then experiment 7
+#                             (tools/experiments/timing.py): the goals side by side
+
+TIMING ?= realistic
+EXP_OUT = out/experiments$(if $(filter-out realistic,$(TIMING)),/$(TIMING))
+
+.PHONY: experiments experiments-quick experiments-timing experiments-timing-quick
 experiments: setup host
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --out out/experiments $(EXP_ARGS)
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --timing $(TIMING) --out $(EXP_OUT) $(EXP_ARGS)
 
 experiments-quick: setup host
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick --out out/experiments $(EXP_ARGS)
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick --timing $(TIMING) --out $(EXP_OUT) $(EXP_ARGS)
+
+TIMING_EXPS = gait_speed,perturbation,starts,ground
+experiments-timing: setup host
+	for t in lockstep stress; do WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py \
+		--timing $$t --out out/experiments/$$t --only $(TIMING_EXPS) $(if $(EXP_WORKERS),--workers $(EXP_WORKERS)) || exit 1; done
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/timing.py --out out/experiments/timing \
+		$(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
+
+experiments-timing-quick: setup host
+	for t in realistic lockstep stress; do WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick \
+		--timing $$t --out out/experiments-quick/$$t --only $(TIMING_EXPS) || exit 1; done
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/timing.py --quick --out out/experiments-quick/timing \
+		--experiments out/experiments-quick
 
 # The sweep engine's cost (docs/sweeps.md): 1 vs 2 workers, and Dask.
 .PHONY: bench-sweep

@@ -5,7 +5,8 @@ with losses, side by side for lockstep and two asynchronous settings (docs/timin
     timing.py [--out DIR] [--quick] [--workers N] [--experiments DIR]
 
 It reads the results of `make experiments` at each clock setting (run_all.py --timing
-realistic | stress | lockstep: DIR/<name>, DIR/stress/<name>, DIR/lockstep/<name>), runs its
+realistic | stress | lockstep: DIR/<name> or DIR/realistic/<name>, DIR/stress/<name>,
+DIR/lockstep/<name>; `make experiments-timing` makes the last two), runs its
 own loss sweep (10 % random loss against none, at 0.05 and 0.25 m/s, start seeds 1-3, each
 setting), draws the tick phases of one run per asynchronous setting, and writes
 DIR/timing/table.md, results.json and timing.png. A setting whose experiments are missing
@@ -38,9 +39,11 @@ CLASSES = ("wave", "tetrapod", "tripod")
 
 
 def _results(root: Path, setting: str, name: str):
-    d = root / name if setting == "realistic" else root / setting / name
-    p = d / "results.json"
-    return json.loads(p.read_text()) if p.exists() else None
+    """root/<setting>/<name>/results.json; realistic also at root/<name> (make experiments)."""
+    for d in (root / setting / name, root / name if setting == "realistic" else None):
+        if d is not None and (d / "results.json").exists():
+            return json.loads((d / "results.json").read_text())
+    return None
 
 
 def _loss_sweep(args, setting: str, out: Path) -> dict:
