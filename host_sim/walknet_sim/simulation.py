@@ -336,8 +336,8 @@ class Run:
                     if what < 6:  # a leg's tick, at its own clock's now_ms
                         nb = nodebuses[what]
                         q, contact = plant.read_leg(what)
-                        nb.step_q16(ms, int(round(q[0] * 65536.0)), int(round(q[1] * 65536.0)),
-                                    int(round(q[2] * 65536.0)), 1 if contact else 0)
+                        q0, q1, q2 = (q * 65536.0).tolist()  # the sensors' Q16, rounded as lockstep's
+                        nb.step_q16(ms, round(q0), round(q1), round(q2), 1 if contact else 0)
                         out = nb.out
                         cmd = plant.clip_targets(what, [w / 65536.0 for w in out[o_targets]])
                         commanded[what] = cmd

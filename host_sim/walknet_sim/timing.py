@@ -361,18 +361,25 @@ class TimedArbiter:
                 self.free_us = w.end_us
                 self._finish(w)
                 continue
-            if not self.pending:
+            pending = self.pending
+            if not pending:
                 return
-            start = max(self.free_us, min(p.submit_us for p in self.pending))
+            first = pending[0].submit_us
+            for q in pending:
+                if q.submit_us < first:
+                    first = q.submit_us
+            start = first if first > self.free_us else self.free_us
             if start >= t_us:
                 return
             hooks = self.hooks
             if hooks is not None and hooks.budget(start // 1000, 1) == 0:
                 self.free_us = (start // 1000 + 1) * 1000  # a burst: nothing goes out this ms
                 continue
-            cands = [p for p in self.pending if p.submit_us <= start]
-            p = min(cands, key=lambda q: (q.can_id, q.seq))
-            self.pending.remove(p)  # on the wire: no longer in its mailbox to be replaced
+            p = None  # arbitration: the lowest id among the frames waiting at start (then send order)
+            for q in pending:
+                if q.submit_us <= start and (p is None or (q.can_id, q.seq) < (p.can_id, p.seq)):
+                    p = q
+            pending.remove(p)  # on the wire: no longer in its mailbox to be replaced
             corrupted = hooks is not None and hooks.corrupted(p.sender, start // 1000)
             bits = p.bits + (ERROR_FRAME_BITS if corrupted else 0)
             self.on_wire = _OnWire(p, start, start + bits * self.us_per_bit, corrupted)
