@@ -5,7 +5,7 @@
       the whole board loop (the 10 SysTick ms of one tick: driver, debouncer, ADC, the node
       step, PWM, mailboxes), counted in the emulator over a walking run of six boards
       (every executed instruction: a basic-block hook adds the instructions of each block,
-      taken from the image's disassembly);
+      taken from the image's disassembly; InstructionCounter);
   board_flash_bytes / board_ram_bytes           walknet-leg.elf: text + data, data + bss;
   board_sim_real_time_factor                    simulated s per wall s of the default scenario
       with six emulated boards (physics included), on this machine; _cpu: per CPU s of the
@@ -51,32 +51,46 @@ def sizes(elf: Path) -> tuple[int, int]:
     return flash + data, data + bss
 
 
+class InstructionCounter:
+    """Counts the instructions a Unicorn instance executes from now on: a basic-block hook adds
+    the instructions of each block, taken from the image's disassembly (addrs: the sorted
+    instruction addresses). Unicorn applies a hook only to code it translates after the hook
+    was added, so the translated code is dropped here (ctl_flush_tb): without that, the code
+    translated before (the boot and the main loop, the first ms of a booted board) runs
+    uncounted, which made the figures of board.json about 7 % low until 2026-12-25.
+    (Not from inside a hook: dropping code there crashes Unicorn 2.1, board/stm32.py.)"""
+
+    def __init__(self, uc, addrs: list[int]):
+        self.n = 0
+        self._addrs = addrs
+        self._cache: dict[tuple[int, int], int] = {}
+        uc.hook_add(UC_HOOK_BLOCK, self._block)
+        uc.ctl_flush_tb()
+
+    def _block(self, uc, address, size, _ud):
+        key = (address, size)
+        n = self._cache.get(key)
+        if n is None:
+            a = self._addrs
+            n = self._cache[key] = bisect.bisect_left(a, address + size) - bisect.bisect_left(a, address)
+        self.n += n
+
+
 def count_instructions(duration_s: float) -> list[int]:
     elf = paths.BUILD / "stm32f103" / "walknet-leg.elf"
     addrs = instruction_addresses(elf)
     sc = scenario.from_dict({"duration_s": duration_s, "firmware": {"backend": "board"},
                              "output": {"video": False}})
     with tempfile.TemporaryDirectory() as tmp:
-        r = Run(sc, Path(tmp))
-        counters = {}
-        cache: dict[tuple[int, int], int] = {}
-
-        def hook(uc, address, size, c):
-            key = (address, size)
-            n = cache.get(key)
-            if n is None:
-                n = cache[key] = bisect.bisect_left(addrs, address + size) - bisect.bisect_left(addrs, address)
-            c[0] += n
-        for leg in LEGS:
-            c = counters[leg] = [0]
-            r.net.nodes[leg].board.uc.hook_add(UC_HOOK_BLOCK, hook, c)
+        r = Run(sc, Path(tmp))   # the boards have booted: their loop is translated already
+        counters = {leg: InstructionCounter(r.net.nodes[leg].board.uc, addrs) for leg in LEGS}
         per_tick: list[int] = []
         net_tick = r.net.tick_q16
 
         def counted(*a, **k):
-            before = [counters[leg][0] for leg in LEGS]
+            before = [counters[leg].n for leg in LEGS]
             net_tick(*a, **k)
-            per_tick.extend(counters[leg][0] - b for leg, b in zip(LEGS, before))
+            per_tick.extend(counters[leg].n - b for leg, b in zip(LEGS, before))
         r.net.tick_q16 = counted
         try:
             r.run()
