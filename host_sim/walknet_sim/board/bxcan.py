@@ -75,11 +75,21 @@ class Frame:
 
     def arbitration_bits(self) -> str:
         """The arbitration field as it goes on the wire: the lower string wins (dominant 0)."""
-        r = "1" if self.rtr else "0"
-        if self.extended:
-            b = format(self.can_id, "029b")
-            return b[:11] + "11" + b[11:] + r
-        return format(self.can_id, "011b") + r + "0"
+        key = (self.can_id, self.extended, self.rtr)
+        a = _arb_cache.get(key)
+        if a is None:
+            r = "1" if self.rtr else "0"
+            if self.extended:
+                b = format(self.can_id, "029b")
+                a = b[:11] + "11" + b[11:] + r
+            else:
+                a = format(self.can_id, "011b") + r + "0"
+            if len(_arb_cache) < 4096:
+                _arb_cache[key] = a
+        return a
+
+
+_arb_cache: dict[tuple, str] = {}   # (can_id, extended, rtr) -> arbitration field
 
 
 def frame_from_ir(tir: int, tdtr: int, tdlr: int, tdhr: int) -> Frame:
@@ -105,6 +115,7 @@ class BxCan:
         self.inak, self.slak = False, True
         self.tx = [[0, 0, 0, 0] for _ in range(3)]   # TIR TDTR TDLR TDHR
         self.tx_pending = [False] * 3
+        self._txf: list[Optional[Frame]] = [None] * 3  # mailbox_frame of each mailbox, until it is written
         self.tx_order = [0] * 3                       # request order (TXFP = 1)
         self.tx_seq = 0
         self.tsr_status = [0] * 3                     # RQCP TXOK ALST TERR bits (0..3) per mailbox
@@ -124,20 +135,21 @@ class BxCan:
 
     # -- register interface -------------------------------------------------------------------
     def read(self, off: int) -> int:
+        # the status registers that the driver polls every ms first
+        if off == RF0R or off == RF1R:
+            i = (off - RF0R) // 4
+            n = len(self.fifo[i])
+            return n | (RF_FULL if n == 3 else 0) | (RF_FOVR if self.fovr[i] else 0)
+        if off == TSR:
+            return self._tsr()
+        if off == ESR:
+            return self._esr()
         if off == MCR:
             return self.mcr
         if off == MSR:
             return (MSR_INAK if self.inak else 0) | (MSR_SLAK if self.slak else 0) | (1 << 11) | (1 << 10)
-        if off == TSR:
-            return self._tsr()
-        if off in (RF0R, RF1R):
-            i = (off - RF0R) // 4
-            n = len(self.fifo[i])
-            return n | (RF_FULL if n == 3 else 0) | (RF_FOVR if self.fovr[i] else 0)
         if off == IER:
             return self.ier
-        if off == ESR:
-            return self._esr()
         if off == BTR:
             return self.btr
         if TX_BASE <= off < TX_BASE + 0x30:
@@ -207,6 +219,7 @@ class BxCan:
             if self.tx_pending[mb]:
                 return  # 24.7.1: a mailbox that is not empty cannot be written
             self.tx[mb][reg // 4] = v
+            self._txf[mb] = None
             if reg == 0 and v & 1:
                 self.tx_pending[mb] = True
                 self.tsr_status[mb] = 0  # RQCP cleared by a new request
@@ -235,6 +248,10 @@ class BxCan:
             self.inak = self.slak = False
 
     def _tsr(self) -> int:
+        p = self.tx_pending
+        if not (p[0] or p[1] or p[2]):   # all empty: TME0..2, CODE 0, no LOW bits
+            st = self.tsr_status
+            return (st[0] & 0xF) | (st[1] & 0xF) << 8 | (st[2] & 0xF) << 16 | 7 << 26
         v = 0
         empty = [mb for mb in range(3) if not self.tx_pending[mb]]
         for mb in range(3):
@@ -325,11 +342,15 @@ class BxCan:
         return not self.inak and not self.slak and not self.boff
 
     def mailbox_frame(self, mb: int) -> Frame:
-        return frame_from_ir(*self.tx[mb])
+        f = self._txf[mb]
+        if f is None:
+            f = self._txf[mb] = frame_from_ir(*self.tx[mb])
+        return f
 
     def tx_candidate(self) -> Optional[int]:
         """The mailbox this cell offers to the bus now, or None."""
-        if not self.participating():
+        p = self.tx_pending
+        if not (p[0] or p[1] or p[2]) or not self.participating():
             return None
         pend = [mb for mb in range(3) if self.tx_pending[mb]]
         return min(pend, key=self._priority_key) if pend else None

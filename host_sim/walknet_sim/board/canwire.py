@@ -120,7 +120,8 @@ class Wire:
             if not self._start(start):
                 idle = end - start
                 for _n, c in self.cells:
-                    c.recessive_bits(idle)
+                    if c.boff:               # recessive_bits counts only towards leaving bus-off
+                        c.recessive_bits(idle)
                 self.t = end
                 break
         self.t = max(self.t, min(end, self.busy_until))
@@ -129,6 +130,9 @@ class Wire:
         """Arbitration at bit time t; False if nobody has anything to send."""
         offers = []  # (arbitration bits, order, sender name, cell or External, mailbox, frame)
         for i, (name, cell) in enumerate(self.cells):
+            p = cell.tx_pending
+            if not (p[0] or p[1] or p[2]):   # nothing to offer (tx_candidate's first test)
+                continue
             mb = cell.tx_candidate()
             if mb is not None:
                 f = cell.mailbox_frame(mb)
@@ -167,7 +171,8 @@ class Wire:
         for other, cell in self.cells:
             if ok and cell is not sender:
                 cell.receive(f)
-            cell.recessive_bits(11)  # the recessive end of a frame (ACK delimiter + EOF + IFS)
+            if cell.boff:
+                cell.recessive_bits(11)  # the recessive end of a frame (ACK delimiter + EOF + IFS)
         if ok:
             self.frames += 1
             self.bits += fin - t0

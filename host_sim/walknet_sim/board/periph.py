@@ -116,15 +116,20 @@ class Gpio:
     def idr(self) -> int:
         # per pin: output -> ODR level; driven from outside -> that level; input with
         # pull (CNF = 10) -> the pull that ODR selects; floating/analog undriven -> 0
-        out_mask = pull_mask = 0
-        for pin in range(16):
-            m = ((self.crl if pin < 8 else self.crh) >> (4 * (pin % 8))) & 0xF
-            if m & 3:
-                out_mask |= 1 << pin
-            elif m == 0x8:
-                pull_mask |= 1 << pin
+        if self._masks_of != (self.crl, self.crh):   # read every ms: the masks only when CRL/CRH change
+            out_mask = pull_mask = 0
+            for pin in range(16):
+                m = ((self.crl if pin < 8 else self.crh) >> (4 * (pin % 8))) & 0xF
+                if m & 3:
+                    out_mask |= 1 << pin
+                elif m == 0x8:
+                    pull_mask |= 1 << pin
+            self._masks_of, self._masks = (self.crl, self.crh), (out_mask, pull_mask)
+        out_mask, pull_mask = self._masks
         ext = self.driven & ~out_mask
         return ((self.odr & out_mask) | (self.pins_in & ext) | (self.odr & pull_mask & ~ext & ~out_mask)) & 0xFFFF
+
+    _masks_of = None
 
     def drive(self, pin: int, level: int | None) -> None:
         """The outside world drives pin to level (0/1), or lets it float (None)."""
@@ -135,7 +140,9 @@ class Gpio:
             self.pins_in = (self.pins_in & ~(1 << pin)) | ((level & 1) << pin)
 
     def read(self, off: int) -> int:
-        return {0x00: self.crl, 0x04: self.crh, 0x08: self.idr(), 0x0C: self.odr, 0x18: self.lckr}.get(off, 0)
+        if off == 0x08:
+            return self.idr()
+        return {0x00: self.crl, 0x04: self.crh, 0x0C: self.odr, 0x18: self.lckr}.get(off, 0)
 
     def write(self, off: int, v: int) -> None:
         if off == 0x00:

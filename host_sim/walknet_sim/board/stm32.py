@@ -41,6 +41,7 @@ from unicorn.arm_const import UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_SP, UC_AR
 
 from unicorn import UC_MEM_WRITE_PROT
 from unicorn.arm_const import UC_ARM_REG_BASEPRI, UC_ARM_REG_CONTROL, UC_ARM_REG_FAULTMASK, UC_ARM_REG_PRIMASK
+from unicorn.unicorn_py3.unicorn import MMIO_READ_CFUNC, MMIO_WRITE_CFUNC, uclib
 
 from .bxcan import BxCan
 from .flash import Fpec, FlashBusError, PowerCut
@@ -142,13 +143,14 @@ class Board:
         self.rcc, self.adc, self.iwdg, self.scs, self.can = Rcc(), Adc(), Iwdg(), Scs(), BxCan()
         self.fpec = Fpec(self._flash, stall=self._stall, changed=self._flash_changed)
         self.gpio = {p: Gpio(p, b) for p, b in (("A", 0x40010800), ("B", 0x40010C00), ("C", 0x40011000))}
+        self._mmio_refs: list = []
+        self._pc_reg = ctypes.c_uint32()
+        self._pc_ref = ctypes.byref(self._pc_reg)
         for model in (self.rcc, self.adc, self.iwdg, self.fpec, *self.gpio.values()):
             self._mmio(model.BASE, 0x400, model)
         self._mmio(CAN1_BASE, 0x400, self.can)
         for page in (0x000, 0xC00):
-            uc.mmio_map(0xE000E000 + page, 0x400,
-                        lambda uc, off, size, _ud, p=page: self._scs_read(uc, off, size, p), None,
-                        lambda uc, off, size, v, _ud, p=page: self._scs_write(uc, off, size, v, p), None)
+            self._scs_page(page)
         uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid)
         uc.ctl_exits_enabled(True)
         uc.ctl_set_exits([STOP_ADDR])
@@ -170,42 +172,80 @@ class Board:
         self.cpu_reset()
 
     # -- memory-mapped models -----------------------------------------------------------------
+    # Every register access of the firmware to a modelled block is one call of these (about
+    # ten per board and ms), so they are registered with Unicorn's C API directly
+    # (_mmio_map_raw) instead of through uc.mmio_map, whose three Python frames per access
+    # around them cost more than the models themselves. An exception in one is handled as
+    # the binding's own callbacks handle it (_hook_failed): kept, the run stopped, raised by
+    # emu_start.
+    def _mmio_map_raw(self, base: int, size: int, rd, wr) -> None:
+        r, w = MMIO_READ_CFUNC(rd), MMIO_WRITE_CFUNC(wr)
+        self._mmio_refs.append((r, w))       # alive as long as the board
+        status = uclib.uc_mmio_map(self.uc._uch, base, size, r, None, w, None)
+        if status != 0:
+            raise UcError(status)
+
+    def _hook_failed(self, e: BaseException) -> int:
+        if self.uc._hook_exception is None:
+            self.uc._hook_exception = e
+        self.uc.emu_stop()
+        return 0
+
     def _mmio(self, base: int, size: int, model) -> None:
-        def rd(uc, off, size, _ud, m=model):
-            if self._undo:
-                self._settle()
+        read, write = model.read, model.write
+
+        def rd(_h, off, size, _ud):
             try:
-                v = m.read(off & ~3)
-            except BoardStop as e:
-                return self._stop(str(e)) or 0
-            return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+                if self._undo:
+                    self._settle()
+                try:
+                    if size == 4 and not off & 3:
+                        return read(off) & 0xFFFFFFFF
+                    return (read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+                except BoardStop as e:
+                    return self._stop(str(e)) or 0
+            except BaseException as e:
+                return self._hook_failed(e)
 
-        def wr(uc, off, size, value, _ud, m=model, base=base):
-            if self._undo:
-                self._settle()
-            if self._replay is not None and self._replayed(("mmio", base + off, value)):
-                return
+        def wr(_h, off, size, value, _ud):
             try:
-                m.write(off & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
-            except BoardStop as e:
-                self._stop(str(e))
-            except PowerCut as e:           # an erase started by FLASH_CR.STRT
-                self.power_off(str(e))
-            if self._stop_reason == "stall":
-                self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
-        self.uc.mmio_map(base, size, rd, None, wr, None)
+                if self._undo:
+                    self._settle()
+                if self._replay is not None and self._replayed(("mmio", base + off, value)):
+                    return
+                try:
+                    write(off & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+                except BoardStop as e:
+                    self._stop(str(e))
+                except PowerCut as e:           # an erase started by FLASH_CR.STRT
+                    self.power_off(str(e))
+                if self._stop_reason == "stall":
+                    self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
+            except BaseException as e:
+                self._hook_failed(e)
+        self._mmio_map_raw(base, size, rd, wr)
 
-    def _scs_read(self, uc, off, size, base):
-        off += base
-        if off & ~3 == 0x10:
-            return self._systick_csr()
-        return (self.scs.read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+    def _scs_page(self, page: int) -> None:
+        scs = self.scs
 
-    def _scs_write(self, uc, off, size, value, base):
-        try:
-            self.scs.write((off + base) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
-        except BoardStop as e:
-            self._stop(str(e))
+        def rd(_h, off, size, _ud):
+            try:
+                off += page
+                if off & ~3 == 0x10:
+                    return self._systick_csr()
+                return (scs.read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+            except BaseException as e:
+                return self._hook_failed(e)
+
+        def wr(_h, off, size, value, _ud):
+            try:
+                try:
+                    scs.write((off + page) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+                except BoardStop as e:
+                    self._stop(str(e))
+            except BaseException as e:
+                self._hook_failed(e)
+        self._mmio_map_raw(0xE000E000 + page, 0x400, rd, wr)
 
     def _invalid(self, uc, access, address, size, value, _ud):
         if access == UC_MEM_WRITE_PROT and (address < FLASH_SIZE or FLASH_BASE <= address < FLASH_BASE + FLASH_SIZE):
@@ -318,13 +358,19 @@ class Board:
             self._idle = True
             self.uc.emu_stop()
             return csr
-        p = self.systick_period_us()
-        if abs(p - 1000.0) > 1e-6:
-            self._stop(f"SysTick period is {p:.3f} us (LOAD {self.scs.rvr}, HCLK {self.rcc.hclk_hz()} Hz): "
-                       "the model grants whole ms")
-            return csr
+        # the period depends on these registers only (systick_period_us): checked when one changed
+        key = (csr & 4, self.scs.rvr, self.rcc.cfgr, self.rcc.cr)
+        if key != self._period_key:
+            p = self.systick_period_us()
+            if abs(p - 1000.0) > 1e-6:
+                self._stop(f"SysTick period is {p:.3f} us (LOAD {self.scs.rvr}, HCLK {self.rcc.hclk_hz()} Hz): "
+                           "the model grants whole ms")
+                return csr
+            self._period_key = key
         self._advance_ms()
         return csr | (1 << 16)
+
+    _period_key = None   # the registers of the last SysTick period found to be 1 ms
 
     def _advance_ms(self) -> None:
         self.ms += 1
@@ -381,9 +427,9 @@ class Board:
             self._stop_reason = None
             if self._replay is not None and self._replay[0] != self.pc:
                 self._replay = None  # resumed elsewhere (a reset): nothing is replayed
-            budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
             try:
                 if self.exact_budget:
+                    budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
                     self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
                 else:
                     _WATCH.arm(self)
@@ -393,8 +439,8 @@ class Board:
                         _WATCH.disarm()
             except UcError as e:
                 if self._stop_reason is None:
-                    self._stop_reason = f"fault: {e} at pc 0x{self.uc.reg_read(UC_ARM_REG_PC):08x}"
-            self.pc = self.uc.reg_read(UC_ARM_REG_PC)
+                    self._stop_reason = f"fault: {e} at pc 0x{self._read_pc():08x}"
+            self.pc = self._read_pc()
             if self._replay is not None and self._replay[0] is None:
                 self._replay = (self.pc, *self._replay[1:])   # the store it resumes with
             if self._undo:
@@ -421,6 +467,13 @@ class Board:
             # passes without the firmware, and the watchdog counts it.
             if not self.hang_until(self.grant_until, reason or "no SysTick read for the granted time"):
                 return
+
+    def _read_pc(self) -> int:
+        """uc.reg_read(UC_ARM_REG_PC) without the binding's layers (once per run)."""
+        status = uclib.uc_reg_read(self.uc._uch, UC_ARM_REG_PC, self._pc_ref)
+        if status != 0:
+            raise UcError(status)
+        return self._pc_reg.value
 
     last_hang: Optional[str] = None
 
