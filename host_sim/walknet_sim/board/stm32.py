@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from unicorn import UC_ARCH_ARM, UC_HOOK_MEM_INVALID, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
+from unicorn import UC_ARCH_ARM, UC_ERR_FETCH_PROT, UC_HOOK_MEM_INVALID, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
 from unicorn.arm_const import UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_SP, UC_ARM_REG_XPSR, UC_ARM_REG_R0
 
 from unicorn import UC_MEM_WRITE_PROT
@@ -137,9 +137,10 @@ class Board:
         uc.mem_map(SYSMEM_BASE, 0x1000, 1)
         uc.mem_write(FSIZE_ADDR, (128).to_bytes(2, "little"))
         uc.mem_write(UID_ADDR, uid[:12])
-        uc.mem_map(SRAM_BASE, SRAM_SIZE, 7)
+        uc.mem_map(SRAM_BASE, SRAM_SIZE, 3)   # read/write; executable from the first fetch there (run_until)
         for base, size, _n in RAM_PAGES:
             uc.mem_map(base, size, 3)
+        self._ram_exec = False
         self.rcc, self.adc, self.iwdg, self.scs, self.can = Rcc(), Adc(), Iwdg(), Scs(), BxCan()
         self.fpec = Fpec(self._flash, stall=self._stall, changed=self._flash_changed)
         self.gpio = {p: Gpio(p, b) for p, b in (("A", 0x40010800), ("B", 0x40010C00), ("C", 0x40011000))}
@@ -151,7 +152,16 @@ class Board:
         self._mmio(CAN1_BASE, 0x400, self.can)
         for page in (0x000, 0xC00):
             self._scs_page(page)
-        uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid)
+        # The invalid-access hook covers everything but the plain RAM (SRAM and the storage
+        # pages), which cannot be accessed invalidly (SRAM fetches: run_until): Unicorn 2.1 takes
+        # the slow path (notdirty_write, a TB look-up) for every store to a page that a memory
+        # hook covers or that is executable, which was a third of the emulator's time.
+        lo = 0
+        for base, size in sorted([(SRAM_BASE, SRAM_SIZE)] + [(b, n) for b, n, _name in RAM_PAGES]):
+            if base > lo:
+                uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid, None, lo, base - 1)
+            lo = base + size
+        uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid, None, lo, 0xFFFFFFFF)
         uc.ctl_exits_enabled(True)
         uc.ctl_set_exits([STOP_ADDR])
         self.ms = 0                # the board's SysTick ms since power-on (model time)
@@ -438,8 +448,16 @@ class Board:
                     finally:
                         _WATCH.disarm()
             except UcError as e:
-                if self._stop_reason is None:
-                    self._stop_reason = f"fault: {e} at pc 0x{self._read_pc():08x}"
+                pc = self._read_pc()
+                if (e.errno == UC_ERR_FETCH_PROT and self._stop_reason is None and not self._ram_exec
+                        and SRAM_BASE <= pc < SRAM_BASE + SRAM_SIZE):
+                    # code in RAM (the chip runs it): SRAM executable from now on, at the cost
+                    # of the slow stores there (__init__), and the run goes on from that fetch
+                    self._ram_exec = True
+                    self.uc.mem_protect(SRAM_BASE, SRAM_SIZE, 7)
+                    self._stop_reason = "ram code"
+                elif self._stop_reason is None:
+                    self._stop_reason = f"fault: {e} at pc 0x{pc:08x}"
             self.pc = self._read_pc()
             if self._replay is not None and self._replay[0] is None:
                 self._replay = (self.pc, *self._replay[1:])   # the store it resumes with
@@ -455,6 +473,8 @@ class Board:
                 return
             if reason == "stall":
                 return
+            if reason == "ram code":
+                continue
             if reason in ("IWDG", "SYSRESETREQ"):
                 self.system_reset(reason)
                 continue
