@@ -11,3 +11,11 @@ bench: bench-board
 bench-board: setup host board leg-config
 	@mkdir -p $(BUILD)/bench
 	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/bench_board.py $(BUILD)/bench/board.json
+
+# The register images of the emulated boards' bxCAN and GPIO pages in C
+# (host_sim/walknet_sim/board/mmio_image.c): without it the emulator reads them through Python.
+BOARD_MMIO_SO := $(BUILD)/host/libwnmmio.so
+host: $(BOARD_MMIO_SO)
+$(BOARD_MMIO_SO): host_sim/walknet_sim/board/mmio_image.c
+	@mkdir -p $(dir $@)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -Wconversion -fPIC -shared -o $@ $<

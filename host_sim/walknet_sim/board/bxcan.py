@@ -101,7 +101,12 @@ def frame_from_ir(tir: int, tdtr: int, tdlr: int, tdhr: int) -> Frame:
 
 
 class BxCan:
-    """The CAN1 registers and their behaviour; read/write take word offsets from the base."""
+    """The CAN1 registers and their behaviour; read/write take word offsets from the base.
+
+    Reads have no side effects, so the board may serve them from a register image (stm32.py):
+    every method that changes the cell's state calls changed() first, which drops it."""
+
+    changed = staticmethod(lambda: None)   # set by the board that serves reads from an image
 
     def __init__(self, name: str = "can1"):
         self.name = name
@@ -109,6 +114,7 @@ class BxCan:
 
     # -- reset values (24.9.2, 24.9.4) --------------------------------------------------------
     def reset(self) -> None:
+        self.changed()
         self.mcr = 0x00010002
         self.ier = 0
         self.btr = 0x01230000
@@ -182,6 +188,7 @@ class BxCan:
         return 0
 
     def write(self, off: int, v: int) -> None:
+        self.changed()
         v &= 0xFFFFFFFF
         if off == MCR:
             if v & MCR_RESET:  # software master reset (24.9.2): back to sleep mode
@@ -357,6 +364,7 @@ class BxCan:
 
     def tx_result(self, mb: int, ok: bool, lost_arbitration: bool = False, lec: int = LEC_BIT_DOMINANT) -> None:
         """The end of a transmission attempt of mailbox mb (24.7.1, 24.7.6)."""
+        self.changed()
         if ok:
             self.tx_pending[mb] = False
             self.tsr_status[mb] = 0b0011  # RQCP + TXOK
@@ -387,6 +395,7 @@ class BxCan:
         """n bit times of the bus in which this cell counts recessive-bit sequences towards
         leaving bus-off (an idle bus, or the 11 recessive bits that end each frame)."""
         if self.boff and (self.recovery_armed or self.mcr & MCR_ABOM):
+            self.changed()
             self.recovery_bits += n
             if self.recovery_bits >= BUS_OFF_RECOVERY_BITS:
                 self.boff = False
@@ -398,6 +407,7 @@ class BxCan:
         """A frame seen on the bus: 'accepted', 'filtered', 'overrun' or 'off'."""
         if not self.participating():
             return "off"
+        self.changed()
         if self.rec > 0:
             self.rec = self.rec - 1 if self.rec <= 127 else 120
         if self.fmr & 1:

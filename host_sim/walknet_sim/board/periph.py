@@ -94,7 +94,11 @@ class Rcc:
 
 class Gpio:
     """One GPIO port (RM0008 9.2): CRL/CRH storage, IDR from the pins (inputs from the
-    harness; outputs read back their ODR level), ODR, BSRR/BRR set/reset ODR bits."""
+    harness; outputs read back their ODR level), ODR, BSRR/BRR set/reset ODR bits.
+    Reads have no side effects; changed() is called at every change of state (as in
+    bxcan.BxCan: the board may serve reads from a register image)."""
+
+    changed = staticmethod(lambda: None)
 
     def __init__(self, name: str, base: int):
         self.name, self.BASE = name, base
@@ -103,6 +107,7 @@ class Gpio:
         self.reset()
 
     def reset(self) -> None:
+        self.changed()
         self.crl = self.crh = 0x44444444  # floating inputs
         self.odr = 0
         self.lckr = 0
@@ -133,11 +138,14 @@ class Gpio:
 
     def drive(self, pin: int, level: int | None) -> None:
         """The outside world drives pin to level (0/1), or lets it float (None)."""
+        before = (self.driven, self.pins_in)
         if level is None:
             self.driven &= ~(1 << pin)
         else:
             self.driven |= 1 << pin
             self.pins_in = (self.pins_in & ~(1 << pin)) | ((level & 1) << pin)
+        if (self.driven, self.pins_in) != before:
+            self.changed()
 
     def read(self, off: int) -> int:
         if off == 0x08:
@@ -145,6 +153,7 @@ class Gpio:
         return {0x00: self.crl, 0x04: self.crh, 0x0C: self.odr, 0x18: self.lckr}.get(off, 0)
 
     def write(self, off: int, v: int) -> None:
+        before = (self.crl, self.crh, self.odr, self.lckr)
         if off == 0x00:
             self.crl = v
         elif off == 0x04:
@@ -157,6 +166,8 @@ class Gpio:
             self.odr &= ~v & 0xFFFF
         elif off == 0x18:
             self.lckr = v
+        if (self.crl, self.crh, self.odr, self.lckr) != before:   # (the LED is set every ms)
+            self.changed()
 
 
 class Adc:

@@ -99,6 +99,25 @@ class _Watch:
 _WATCH = _Watch()
 
 
+class _MmioImage(ctypes.Structure):
+    """wn_mmio_image_t of mmio_image.c: a page's register words, which of them are valid, and
+    the Python read that fills them."""
+    _fields_ = [("word", ctypes.c_uint32 * 256), ("valid", ctypes.c_uint8 * 256), ("fallback", MMIO_READ_CFUNC)]
+
+
+def _mmio_image_lib():
+    """build/host/libwnmmio.so (mk/board_emu.mk), or None: then every read calls Python."""
+    from .. import paths
+    path = paths.BUILD / "host" / "libwnmmio.so"
+    if not path.exists():
+        return None
+    lib = ctypes.CDLL(str(path))
+    return ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib
+
+
+_IMAGE_READ = None
+
+
 class BoardError(RuntimeError):
     """The board did something the model refuses (named address, clock, fault)."""
 
@@ -145,11 +164,14 @@ class Board:
         self.fpec = Fpec(self._flash, stall=self._stall, changed=self._flash_changed)
         self.gpio = {p: Gpio(p, b) for p, b in (("A", 0x40010800), ("B", 0x40010C00), ("C", 0x40011000))}
         self._mmio_refs: list = []
+        self._image_drops: list = []
         self._pc_reg = ctypes.c_uint32()
         self._pc_ref = ctypes.byref(self._pc_reg)
-        for model in (self.rcc, self.adc, self.iwdg, self.fpec, *self.gpio.values()):
+        self._images: list[tuple[_MmioImage, object]] = []   # (image, model)
+        for model in (self.rcc, self.adc, self.iwdg, self.fpec):
             self._mmio(model.BASE, 0x400, model)
-        self._mmio(CAN1_BASE, 0x400, self.can)
+        for base, model in [(g.BASE, g) for g in self.gpio.values()] + [(CAN1_BASE, self.can)]:
+            self._mmio(base, 0x400, model, image=True)   # reads without side effects: an image
         for page in (0x000, 0xC00):
             self._scs_page(page)
         # The invalid-access hook covers everything but the plain RAM (SRAM and the storage
@@ -201,17 +223,41 @@ class Board:
         self.uc.emu_stop()
         return 0
 
-    def _mmio(self, base: int, size: int, model) -> None:
+    def _mmio(self, base: int, size: int, model, image: bool = False) -> None:
+        """image: the model's reads have no side effects and it calls model.changed() before
+        every change of its state (bxcan.BxCan, periph.Gpio); its registers are then read from
+        a register image in C (mmio_image.c) once read, until the model changes."""
+        global _IMAGE_READ
         read, write = model.read, model.write
+        img = None
+        if image:
+            if _IMAGE_READ is None:
+                _IMAGE_READ = _mmio_image_lib() or False
+            if _IMAGE_READ:
+                img = _MmioImage()
+                self._images.append((img, model))
+                valid, word = img.valid, img.word
+                drop = ctypes.addressof(img) + _MmioImage.valid.offset
+                live = [False]
+
+                def changed():
+                    if live[0]:
+                        live[0] = False
+                        ctypes.memset(drop, 0, 256)
+                model.changed = changed
+                self._image_drops.append(changed)
 
         def rd(_h, off, size, _ud):
             try:
                 if self._undo:
                     self._settle()
                 try:
-                    if size == 4 and not off & 3:
-                        return read(off) & 0xFFFFFFFF
-                    return (read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+                    v = read(off & ~3) & 0xFFFFFFFF
+                    if img is not None and not self._undo:
+                        word[off >> 2] = v
+                        valid[off >> 2] = 1
+                        live[0] = True
+                    return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
                 except BoardStop as e:
                     return self._stop(str(e)) or 0
             except BaseException as e:
@@ -233,7 +279,19 @@ class Board:
                     self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
             except BaseException as e:
                 self._hook_failed(e)
-        self._mmio_map_raw(base, size, rd, wr)
+        if img is None:
+            self._mmio_map_raw(base, size, rd, wr)
+            return
+        img.fallback = MMIO_READ_CFUNC(rd)
+        w = MMIO_WRITE_CFUNC(wr)
+        self._mmio_refs.append((img, w))
+        status = uclib.uc_mmio_map(self.uc._uch, base, size, _IMAGE_READ[0], ctypes.byref(img), w, None)
+        if status != 0:
+            raise UcError(status)
+
+    def _drop_images(self) -> None:
+        for changed in self._image_drops:
+            changed()
 
     def _scs_page(self, page: int) -> None:
         scs = self.scs
@@ -282,6 +340,7 @@ class Board:
             self._replay = None
             if held != (value & ((1 << (8 * size)) - 1)).to_bytes(size, "little"):
                 self._undo.append((off, held))
+                self._drop_images()
             return True
         try:
             held = self.fpec.cpu_write(address, size, value)
@@ -293,6 +352,7 @@ class Board:
             return False
         if held != (value & ((1 << (8 * size)) - 1)).to_bytes(size, "little"):
             self._undo.append((off, held))   # put back at the next peripheral access
+            self._drop_images()              # (which must reach Python to do it)
         if self._stop_reason == "stall":
             self._replay = (None, key, held)
         return True
