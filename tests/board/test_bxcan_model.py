@@ -1,6 +1,8 @@
 """The bxCAN model (host_sim/walknet_sim/board/bxcan.py, canwire.py) against RM0008, and a
 small register-level program (board/testprog/probe.c) running on emulated boards against it.
 The leg firmware's driver is tested against the same model in test_board_walk.py."""
+import random
+
 import pytest
 
 from walknet_sim.board import bxcan, canwire, probe
@@ -41,6 +43,44 @@ def test_frame_bits_match_the_standard_layout():
     assert 108 <= canwire.frame_bits(f) <= 108 + 25
     zeros = Frame(0x000, bytes(8))  # long dominant runs: many stuff bits
     assert canwire.frame_bits(zeros) > canwire.frame_bits(f)
+
+
+def reference_frame_bits(f: Frame) -> int:
+    """frame_bits bit by bit as ISO 11898-1 describes it: the CRC register one bit at a time,
+    a stuff bit after five equal bits, which starts the next run."""
+    r = "1" if f.rtr else "0"
+    dlc = format(len(f.data), "04b")
+    if f.extended:
+        b = format(f.can_id, "029b")
+        body = "0" + b[:11] + "11" + b[11:] + r + "00" + dlc
+    else:
+        body = "0" + format(f.can_id, "011b") + r + "00" + dlc
+    body += "" if f.rtr else "".join(format(x, "08b") for x in f.data)
+    crc = 0
+    for c in body:
+        nxt = int(c) ^ (crc >> 14)
+        crc = (crc << 1) & 0x7FFF
+        crc ^= 0x4599 if nxt else 0
+    body += format(crc, "015b")
+    stuffed, run, last = 0, 0, None
+    for c in body:
+        run = run + 1 if c == last else 1
+        last = c
+        if run == 5:
+            stuffed, last, run = stuffed + 1, "1" if c == "0" else "0", 1
+    return len(body) + stuffed + 10
+
+
+def test_frame_bits_equal_the_bitwise_reference():
+    rng = random.Random(7)
+    for n in range(20000):
+        ext = n % 3 == 0
+        f = Frame(rng.getrandbits(29 if ext else 11), bytes(rng.choice([0, 0xFF, rng.getrandbits(8)])
+                                                            for _ in range(rng.randint(0, 8))),
+                  extended=ext, rtr=n % 11 == 0)
+        if f.rtr:
+            f = Frame(f.can_id, b"", f.extended, True)
+        assert canwire.frame_bits(f) == reference_frame_bits(f), f
 
 
 def test_16bit_list_filter_accepts_exactly_its_ids():

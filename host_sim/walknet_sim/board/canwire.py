@@ -16,6 +16,7 @@ Time runs in windows of 1 ms (window(ms)); the boards run their ms between windo
 """
 from __future__ import annotations
 
+import re
 from typing import Callable, Optional
 
 from .bxcan import LEC_BIT_DOMINANT, BxCan, Frame
@@ -25,7 +26,7 @@ INTERMISSION = 3
 ERROR_FRAME_BITS = 6 + 8  # error flag + delimiter (superposition of flags ignored)
 
 
-def _crc15(bits: str) -> int:
+def _crc15_bitwise(bits: str) -> int:
     crc = 0
     for b in bits:
         nxt = int(b) ^ ((crc >> 14) & 1)
@@ -33,6 +34,44 @@ def _crc15(bits: str) -> int:
         if nxt:
             crc ^= 0x4599
     return crc
+
+
+_CRC15_TABLE = [_crc15_bitwise(format(i, "08b")) for i in range(256)]
+
+
+def _crc15(bits: str) -> int:
+    """The CAN CRC-15 (polynomial 0x4599) of a bit string: the bits before the last whole
+    bytes one by one, then a byte at a time (the frame's CRC is computed for every new
+    frame, and LEG_STATE's data change every tick)."""
+    head = len(bits) % 8
+    crc = 0
+    for b in bits[:head]:
+        nxt = int(b) ^ ((crc >> 14) & 1)
+        crc = (crc << 1) & 0x7FFF
+        if nxt:
+            crc ^= 0x4599
+    t = _CRC15_TABLE
+    for i in range(head, len(bits), 8):
+        crc = ((crc << 8) & 0x7FFF) ^ t[((crc >> 7) ^ int(bits[i:i + 8], 2)) & 0xFF]
+    return crc
+
+
+_LONG_RUNS = re.compile(r"0{4,}|1{4,}")
+
+
+def _stuff_bits(body: str) -> int:
+    """The stuff bits of SOF..CRC: one after five equal bits, and the stuff bit (the
+    complement) counts as the first bit of the next run. A run of n equal bits that starts
+    right after such a stuff bit is 1 + n long for the rule; a run of N gets N // 5 stuff
+    bits and ends with one if N is a multiple of 5. Runs shorter than 4 never get one (and
+    pass none on), so only the runs of 4 and more are looked at."""
+    stuffed, carry_at = 0, -1        # where the run after a final stuff bit starts
+    for m in _LONG_RUNS.finditer(body):
+        start, end = m.span()
+        n = end - start + (1 if start == carry_at else 0)
+        stuffed += n // 5
+        carry_at = end if n >= 5 and n % 5 == 0 else -1
+    return stuffed
 
 
 _len_cache: dict[tuple, int] = {}
@@ -54,17 +93,7 @@ def frame_bits(f: Frame) -> int:
         head = "0" + format(f.can_id, "011b") + r + "0" + "0" + dlc
     body = head + ("" if f.rtr else data)
     body += format(_crc15(body), "015b")
-    stuffed, run, last = 0, 0, None
-    for c in body:  # a stuff bit after 5 equal bits; the stuff bit starts the next run
-        if c == last:
-            run += 1
-        else:
-            last, run = c, 1
-        if run == 5:
-            stuffed += 1
-            last = "1" if c == "0" else "0"
-            run = 1
-    n = len(body) + stuffed + 1 + 2 + 7  # CRC delimiter, ACK slot + delimiter, EOF
+    n = len(body) + _stuff_bits(body) + 1 + 2 + 7  # CRC delimiter, ACK slot + delimiter, EOF
     if len(_len_cache) < 4096:
         _len_cache[key] = n
     return n
