@@ -157,8 +157,12 @@ class Board:
         uc.mem_write(FSIZE_ADDR, (128).to_bytes(2, "little"))
         uc.mem_write(UID_ADDR, uid[:12])
         uc.mem_map(SRAM_BASE, SRAM_SIZE, 3)   # read/write; executable from the first fetch there (run_until)
+        self._pages = {}      # the storage pages in host memory, so that the harness reads TIM4 directly
         for base, size, _n in RAM_PAGES:
-            uc.mem_map(base, size, 3)
+            buf = self._pages[base] = ctypes.create_string_buffer(size)
+            uc.mem_map_ptr(base, size, 3, ctypes.addressof(buf))
+        self._tim4 = ctypes.addressof(self._pages[0x40000000]) + TIM4_BASE - 0x40000000
+        self._pwm_key = self._pwm = None
         self._ram_exec = False
         self.rcc, self.adc, self.iwdg, self.scs, self.can = Rcc(), Adc(), Iwdg(), Scs(), BxCan()
         self.fpec = Fpec(self._flash, stall=self._stall, changed=self._flash_changed)
@@ -426,7 +430,7 @@ class Board:
             return csr
         if self.ms >= self.grant_until:
             self._idle = True
-            self.uc.emu_stop()
+            uclib.uc_emu_stop(self.uc._uch)   # (uc.emu_stop without the binding's layer)
             return csr
         # the period depends on these registers only (systick_period_us): checked when one changed
         key = (csr & 4, self.scs.rvr, self.rcc.cfgr, self.rcc.cr)
@@ -499,12 +503,11 @@ class Board:
                 self._replay = None  # resumed elsewhere (a reset): nothing is replayed
             try:
                 if self.exact_budget:
-                    budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
-                    self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
+                    self._emu_start(max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US)
                 else:
                     _WATCH.arm(self)
                     try:
-                        self.uc.emu_start(self.pc | 1, STOP_ADDR)
+                        self._emu_start(0)
                     finally:
                         _WATCH.disarm()
             except UcError as e:
@@ -548,6 +551,17 @@ class Board:
             if not self.hang_until(self.grant_until, reason or "no SysTick read for the granted time"):
                 return
 
+    def _emu_start(self, count: int) -> None:
+        """uc.emu_start(self.pc | 1, STOP_ADDR, count=count), without the binding's layer
+        (the same steps: a hook's exception is raised after the run)."""
+        uc = self.uc
+        uc._hook_exception = None
+        status = uclib.uc_emu_start(uc._uch, self.pc | 1, STOP_ADDR, 0, count)
+        if status != 0:
+            raise UcError(status)
+        if uc._hook_exception is not None:
+            raise uc._hook_exception
+
     def _read_pc(self) -> int:
         """uc.reg_read(UC_ARM_REG_PC) without the binding's layers (once per run)."""
         status = uclib.uc_reg_read(self.uc._uch, UC_ARM_REG_PC, self._pc_ref)
@@ -586,7 +600,14 @@ class Board:
         """Pulse width of TIM4 CH1..CH3 (PB6, PB7, PB8) in us, 0 = no pulses: the timer
         (RM0008 15.3.9 PWM mode) must run, the channel be enabled in PWM mode 1 and its pin
         be an alternate-function output, with TIM4 and GPIOB clocked."""
-        raw = self.uc.mem_read(TIM4_BASE, 0x40)
+        raw = ctypes.string_at(self._tim4, 0x40)
+        rcc, gpio = self.rcc, self.gpio["B"]
+        key = (raw, rcc.cfgr, rcc.cr, rcc.regs[0x18], rcc.regs[0x1C], gpio.crl, gpio.crh)
+        if key != self._pwm_key:    # read after every tick: computed when something changed
+            self._pwm_key, self._pwm = key, self._pwm_pulses(raw)
+        return list(self._pwm)
+
+    def _pwm_pulses(self, raw: bytes) -> list[int]:
         w = lambda o: int.from_bytes(raw[o:o + 4], "little")  # noqa: E731
         cr1, ccmr1, ccmr2, ccer, psc, arr = w(0x00), w(0x18), w(0x1C), w(0x20), w(0x28), w(0x2C)
         if not (cr1 & 1) or not self.rcc.apb1_enabled(2) or not self.rcc.apb2_enabled(3):
@@ -604,7 +625,7 @@ class Board:
         return out
 
     def pwm_period_us(self) -> float:
-        raw = self.uc.mem_read(TIM4_BASE, 0x30)
+        raw = ctypes.string_at(self._tim4, 0x30)
         psc, arr = int.from_bytes(raw[0x28:0x2C], "little"), int.from_bytes(raw[0x2C:0x30], "little")
         tim_clk = self.rcc.pclk1_hz() * (1 if ((self.rcc.cfgr >> 8) & 7) < 4 else 2)
         return (psc + 1) * (arr + 1) * 1e6 / tim_clk
