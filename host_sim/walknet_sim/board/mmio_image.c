@@ -31,3 +31,34 @@ uint64_t wn_mmio_image_read(void *uc, uint64_t offset, unsigned size, void *user
     }
     return m->fallback(uc, offset, size, user_data);
 }
+
+/*
+ * SysTick's control register (SYST_CSR, 0xE000E010) of the SCS page: a read with SysTick
+ * enabled and no granted ms left ends the run (the board is idle until the next grant,
+ * stm32.Board._systick_csr), every ms twice. That read is answered here; the one that
+ * consumes a ms, and every other register of the page, go to the Python model (fallback).
+ * csr and left are kept equal to the model's SYST_CSR and granted ms left by the board.
+ */
+typedef int (*wn_emu_stop_fn)(void *uc);
+
+typedef struct {
+    uint32_t csr;
+    int32_t left;
+    uint8_t idle;
+    wn_mmio_read_fn fallback;
+    wn_emu_stop_fn emu_stop;
+} wn_systick_t;
+
+uint64_t wn_systick_read(void *uc, uint64_t offset, unsigned size, void *user_data);
+
+uint64_t wn_systick_read(void *uc, uint64_t offset, unsigned size, void *user_data)
+{
+    wn_systick_t *s = (wn_systick_t *)user_data;
+    if ((offset & ~(uint64_t)3u) == 0x10u && (s->csr & 1u) && s->left <= 0) {
+        uint32_t v = s->csr >> (8u * (unsigned)(offset & 3u));
+        s->idle = 1u;
+        (void)s->emu_stop(uc);
+        return size >= 4u ? v : (v & ((1u << (8u * size)) - 1u));
+    }
+    return s->fallback(uc, offset, size, user_data);
+}

@@ -105,6 +105,12 @@ class _MmioImage(ctypes.Structure):
     _fields_ = [("word", ctypes.c_uint32 * 256), ("valid", ctypes.c_uint8 * 256), ("fallback", MMIO_READ_CFUNC)]
 
 
+class _SysTick(ctypes.Structure):
+    """wn_systick_t of mmio_image.c: SYST_CSR and the granted ms left, as the board holds them."""
+    _fields_ = [("csr", ctypes.c_uint32), ("left", ctypes.c_int32), ("idle", ctypes.c_uint8),
+                ("fallback", MMIO_READ_CFUNC), ("emu_stop", ctypes.c_void_p)]
+
+
 def _mmio_image_lib():
     """build/host/libwnmmio.so (mk/board_emu.mk), or None: then every read calls Python."""
     from .. import paths
@@ -112,7 +118,7 @@ def _mmio_image_lib():
     if not path.exists():
         return None
     lib = ctypes.CDLL(str(path))
-    return ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib
+    return ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib, ctypes.cast(lib.wn_systick_read, MMIO_READ_CFUNC)
 
 
 _IMAGE_READ = None
@@ -315,9 +321,28 @@ class Board:
                     scs.write((off + page) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
                 except BoardStop as e:
                     self._stop(str(e))
+                if st is not None:
+                    st.csr = scs.csr
             except BaseException as e:
                 self._hook_failed(e)
+        global _IMAGE_READ
+        if _IMAGE_READ is None:
+            _IMAGE_READ = _mmio_image_lib() or False
+        st = None
+        if page == 0 and _IMAGE_READ and len(_IMAGE_READ) > 2:
+            # the idle SysTick reads in C (mmio_image.c); self._systick keeps it in step
+            st = self._systick = _SysTick()
+            st.fallback = MMIO_READ_CFUNC(rd)
+            st.emu_stop = ctypes.cast(uclib.uc_emu_stop, ctypes.c_void_p)
+            w = MMIO_WRITE_CFUNC(wr)
+            self._mmio_refs.append((st, w))
+            status = uclib.uc_mmio_map(self.uc._uch, 0xE000E000, 0x400, _IMAGE_READ[2], ctypes.byref(st), w, None)
+            if status != 0:
+                raise UcError(status)
+            return
         self._mmio_map_raw(0xE000E000 + page, 0x400, rd, wr)
+
+    _systick: Optional[_SysTick] = None
 
     def _invalid(self, uc, access, address, size, value, _ud):
         if access == UC_MEM_WRITE_PROT and (address < FLASH_SIZE or FLASH_BASE <= address < FLASH_BASE + FLASH_SIZE):
@@ -448,6 +473,8 @@ class Board:
 
     def _advance_ms(self) -> None:
         self.ms += 1
+        if self._systick is not None:
+            self._systick.left = self.grant_until - self.ms
         for f in self.on_ms:
             f(self)
         if self.iwdg.elapse(1000):
@@ -496,9 +523,12 @@ class Board:
         if self.ms > ms:
             return                       # stalled by a flash operation past this ms
         self.grant_until = ms
+        st = self._systick
         while True:
             self._idle = False
             self._stop_reason = None
+            if st is not None:
+                st.idle, st.left, st.csr = 0, self.grant_until - self.ms, self.scs.csr
             if self._replay is not None and self._replay[0] != self.pc:
                 self._replay = None  # resumed elsewhere (a reset): nothing is replayed
             try:
@@ -522,6 +552,8 @@ class Board:
                 elif self._stop_reason is None:
                     self._stop_reason = f"fault: {e} at pc 0x{pc:08x}"
             self.pc = self._read_pc()
+            if st is not None and st.idle:
+                self._idle = True
             if self._replay is not None and self._replay[0] is None:
                 self._replay = (self.pc, *self._replay[1:])   # the store it resumes with
             if self._undo:
