@@ -104,7 +104,7 @@ class BxCan:
     """The CAN1 registers and their behaviour; read/write take word offsets from the base.
 
     Reads have no side effects, so the board may serve them from a register image (stm32.py):
-    every method that changes the cell's state calls changed() first, which drops it."""
+    every method that changes what a register reads calls changed() first, which drops it."""
 
     changed = staticmethod(lambda: None)   # set by the board that serves reads from an image
 
@@ -364,8 +364,8 @@ class BxCan:
 
     def tx_result(self, mb: int, ok: bool, lost_arbitration: bool = False, lec: int = LEC_BIT_DOMINANT) -> None:
         """The end of a transmission attempt of mailbox mb (24.7.1, 24.7.6)."""
-        self.changed()
         if ok:
+            self.changed()
             self.tx_pending[mb] = False
             self.tsr_status[mb] = 0b0011  # RQCP + TXOK
             self.tec = max(0, self.tec - 1)
@@ -373,9 +373,11 @@ class BxCan:
             return
         if lost_arbitration:
             if self.mcr & MCR_NART:
+                self.changed()
                 self.tx_pending[mb] = False
                 self.tsr_status[mb] = 0b0101  # RQCP + ALST
-            return
+            return                        # (retried: nothing a register shows changes)
+        self.changed()
         self.lec = lec
         self.stats["tx_err"] += 1
         if not (lec == LEC_ACK and self.tec > 127):  # ISO 11898-1: no ACK while passive: no +8
@@ -407,15 +409,16 @@ class BxCan:
         """A frame seen on the bus: 'accepted', 'filtered', 'overrun' or 'off'."""
         if not self.participating():
             return "off"
-        self.changed()
         if self.rec > 0:
+            self.changed()
             self.rec = self.rec - 1 if self.rec <= 127 else 120
         if self.fmr & 1:
             return "filtered"  # filter init mode: reception deactivated
         m = self.filter_match(f)
         if m is None:
-            self.stats["rx_filtered"] += 1
+            self.stats["rx_filtered"] += 1   # (no register shows it)
             return "filtered"
+        self.changed()
         fifo, fmi = m
         q = self.fifo[fifo]
         if len(q) >= 3:
