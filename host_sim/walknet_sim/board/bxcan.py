@@ -92,6 +92,17 @@ class Frame:
 _arb_cache: dict[tuple, str] = {}   # (can_id, extended, rtr) -> arbitration field
 
 
+def _image_groups() -> dict[int, tuple[int, ...]]:
+    """Registers read together (offsets): a register image fills the whole group at the first
+    read of one of them: the status the driver polls every ms, and each FIFO's output mailbox."""
+    status = (TSR, RF0R, RF1R, ESR)
+    groups = {o: status for o in status}
+    for fifo in (RX_BASE, RX_BASE + 16):
+        mailbox = tuple(fifo + w for w in range(0, 16, 4))
+        groups.update({o: mailbox for o in mailbox})
+    return groups
+
+
 def frame_from_ir(tir: int, tdtr: int, tdlr: int, tdhr: int) -> Frame:
     ide, rtr = bool(tir & 4), bool(tir & 2)
     can_id = (tir >> 3) & 0x1FFFFFFF if ide else (tir >> 21) & 0x7FF
@@ -107,6 +118,7 @@ class BxCan:
     every method that changes what a register reads calls changed() first, which drops it."""
 
     changed = staticmethod(lambda: None)   # set by the board that serves reads from an image
+    IMAGE_GROUPS = None   # below the class
 
     def __init__(self, name: str = "can1"):
         self.name = name
@@ -432,3 +444,6 @@ class BxCan:
         q.append((f, fmi))
         self.stats["rx_ok"] += 1
         return "accepted"
+
+
+BxCan.IMAGE_GROUPS = _image_groups()

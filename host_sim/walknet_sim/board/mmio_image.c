@@ -12,11 +12,13 @@
 #define WN_MMIO_WORDS 256u /* a 1 KB page */
 
 typedef uint64_t (*wn_mmio_read_fn)(void *uc, uint64_t offset, unsigned size, void *user_data);
+typedef void (*wn_mmio_write_fn)(void *uc, uint64_t offset, unsigned size, uint64_t value, void *user_data);
 
 typedef struct {
     uint32_t word[WN_MMIO_WORDS];
     uint8_t valid[WN_MMIO_WORDS];
     wn_mmio_read_fn fallback;
+    wn_mmio_write_fn write_fallback;
 } wn_mmio_image_t;
 
 uint64_t wn_mmio_image_read(void *uc, uint64_t offset, unsigned size, void *user_data);
@@ -30,6 +32,28 @@ uint64_t wn_mmio_image_read(void *uc, uint64_t offset, unsigned size, void *user
         return size >= 4u ? v : (v & ((1u << (8u * size)) - 1u));
     }
     return m->fallback(uc, offset, size, user_data);
+}
+
+/*
+ * A GPIO port's write (RM0008 9.2.5, 9.2.6): a word written to BSRR or BRR that leaves ODR
+ * as it is (the LED is set every ms) changes nothing and is not passed on; every other
+ * write goes to the Python model. ODR is the image's word 0x0C, which the board fills after
+ * every write to the port.
+ */
+void wn_gpio_image_write(void *uc, uint64_t offset, unsigned size, uint64_t value, void *user_data);
+
+void wn_gpio_image_write(void *uc, uint64_t offset, unsigned size, uint64_t value, void *user_data)
+{
+    wn_mmio_image_t *m = (wn_mmio_image_t *)user_data;
+    if (size == 4u && (offset == 0x10u || offset == 0x14u) && m->valid[0x0Cu >> 2]) {
+        uint32_t odr = m->word[0x0Cu >> 2];
+        uint32_t v = (uint32_t)value;
+        uint32_t next = offset == 0x10u ? (((odr & ~(v >> 16)) | (v & 0xFFFFu)) & 0xFFFFu) : (odr & ~v & 0xFFFFu);
+        if (next == odr) {
+            return;
+        }
+    }
+    m->write_fallback(uc, offset, size, value, user_data);
 }
 
 /*

@@ -99,6 +99,7 @@ class Gpio:
     bxcan.BxCan: the board may serve reads from a register image)."""
 
     changed = staticmethod(lambda: None)
+    IMAGE_AFTER_WRITE = (0x0C,)   # ODR, for the writes to BSRR/BRR that change nothing (stm32.py)
 
     def __init__(self, name: str, base: int):
         self.name, self.BASE = name, base

@@ -102,7 +102,8 @@ _WATCH = _Watch()
 class _MmioImage(ctypes.Structure):
     """wn_mmio_image_t of mmio_image.c: a page's register words, which of them are valid, and
     the Python read that fills them."""
-    _fields_ = [("word", ctypes.c_uint32 * 256), ("valid", ctypes.c_uint8 * 256), ("fallback", MMIO_READ_CFUNC)]
+    _fields_ = [("word", ctypes.c_uint32 * 256), ("valid", ctypes.c_uint8 * 256), ("fallback", MMIO_READ_CFUNC),
+                ("write_fallback", MMIO_WRITE_CFUNC)]
 
 
 class _SysTick(ctypes.Structure):
@@ -118,7 +119,8 @@ def _mmio_image_lib():
     if not path.exists():
         return None
     lib = ctypes.CDLL(str(path))
-    return ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib, ctypes.cast(lib.wn_systick_read, MMIO_READ_CFUNC)
+    return (ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib, ctypes.cast(lib.wn_systick_read, MMIO_READ_CFUNC),
+            ctypes.cast(lib.wn_gpio_image_write, MMIO_WRITE_CFUNC))
 
 
 _IMAGE_READ = None
@@ -239,6 +241,7 @@ class Board:
         a register image in C (mmio_image.c) once read, until the model changes."""
         global _IMAGE_READ
         read, write = model.read, model.write
+        groups = getattr(model, "IMAGE_GROUPS", {})
         img = None
         if image:
             if _IMAGE_READ is None:
@@ -256,6 +259,7 @@ class Board:
                         ctypes.memset(drop, 0, 256)
                 model.changed = changed
                 self._image_drops.append(changed)
+        after_write = getattr(model, "IMAGE_AFTER_WRITE", ()) if img is not None else ()
 
         def rd(_h, off, size, _ud):
             try:
@@ -263,10 +267,13 @@ class Board:
                     self._settle()
                 try:
                     v = read(off & ~3) & 0xFFFFFFFF
-                    if img is not None and not self._undo:
+                    if img is not None and not self._undo and self._replay is None:
                         word[off >> 2] = v
                         valid[off >> 2] = 1
                         live[0] = True
+                        for o in groups.get(off & ~3, ()):   # the registers read with it
+                            word[o >> 2] = read(o) & 0xFFFFFFFF
+                            valid[o >> 2] = 1
                     return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
                 except BoardStop as e:
                     return self._stop(str(e)) or 0
@@ -287,15 +294,22 @@ class Board:
                     self.power_off(str(e))
                 if self._stop_reason == "stall":
                     self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
+                    self._drop_images()     # (no write may be passed over in C while it is pending)
+                elif after_write and not self._undo and self._replay is None:
+                    for o in after_write:   # what the C write needs to know (wn_gpio_image_write)
+                        word[o >> 2] = read(o) & 0xFFFFFFFF
+                        valid[o >> 2] = 1
+                        live[0] = True
             except BaseException as e:
                 self._hook_failed(e)
         if img is None:
             self._mmio_map_raw(base, size, rd, wr)
             return
         img.fallback = MMIO_READ_CFUNC(rd)
-        w = MMIO_WRITE_CFUNC(wr)
+        w = img.write_fallback = MMIO_WRITE_CFUNC(wr)
         self._mmio_refs.append((img, w))
-        status = uclib.uc_mmio_map(self.uc._uch, base, size, _IMAGE_READ[0], ctypes.byref(img), w, None)
+        cw = _IMAGE_READ[3] if after_write and len(_IMAGE_READ) > 3 else w
+        status = uclib.uc_mmio_map(self.uc._uch, base, size, _IMAGE_READ[0], ctypes.byref(img), cw, ctypes.byref(img))
         if status != 0:
             raise UcError(status)
 
@@ -384,6 +398,7 @@ class Board:
             self._drop_images()              # (which must reach Python to do it)
         if self._stop_reason == "stall":
             self._replay = (None, key, held)
+            self._drop_images()
         return True
 
     def _replayed(self, key) -> bool:
