@@ -8,6 +8,7 @@ backend of the simulator and the target of walknet-flash (rig.py).
     bxcan.py        bxCAN: mailboxes, FIFOs, filters, error states
     flash.py        the flash controller (FPEC): unlock, NOR programming, erase, stall, power cut
     canwire.py      the bit-timed wire between the cells: arbitration, delivery, faults
+    mmio_image.c    the registers polled every ms answered in C (build/host/libwnmmio.so)
     config_page.py  the config page through cffi, the plant side of the calibration
     network.py      six boards + body node + sniffer with bus.LegNetwork's interface
     rig.py          six boards on the wire bridged to a python-can bus in real time (walknet-flash)

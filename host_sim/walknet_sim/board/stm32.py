@@ -3,11 +3,19 @@ vector, with the peripheral models of periph.py and bxcan.py behind Unicorn mmio
 
 Memory (RM0008 3.3, Table 3): flash 128 KB at 0x08000000, aliased at 0 (BOOT0 = 0);
 system memory with the flash size and the 96-bit unique id (0x1FFFF7E0, 0x1FFFF7E8);
-SRAM 20 KB; the peripheral pages the port uses. Plain storage (TIM2..4, AFIO/EXTI, PWR,
-BKP, DBGMCU, the NVIC priority registers) is RAM without hooks; RCC, GPIO A/B/C, ADC1,
-IWDG, CAN1, the flash interface (FPEC, flash.py) and the SCS page (SysTick, SCB) go through
-callbacks. Any other access stops the board with the address named (BoardError): nothing
-is silently unmodelled.
+SRAM 20 KB (read/write, executable from the first fetch there: Unicorn's stores to
+executable pages are slower); the peripheral pages the port uses. Plain storage (TIM2..4,
+AFIO/EXTI, PWR, BKP, DBGMCU, the NVIC priority registers) is RAM without hooks; RCC, GPIO
+A/B/C, ADC1, IWDG, CAN1, the flash interface (FPEC, flash.py) and the SCS page (SysTick,
+SCB) go through callbacks. Any other access stops the board with the address named
+(BoardError): nothing is silently unmodelled.
+
+Speed: the callbacks are registered with Unicorn's C API (one Python frame per access). The
+registers polled every ms are answered without Python (mmio_image.c, build/host/
+libwnmmio.so): bxCAN and GPIO reads from a register image that the model drops whenever
+its state changes (their reads have no side effects), a GPIO BSRR/BRR write that leaves ODR
+as it is, and the SysTick read that finds no granted time left. Without the library all of
+them go to Python, with the same results.
 
 The flash is executable memory that the bus cannot write: a CPU store to it reaches the
 FPEC model (a write-protection hook), which programs, ignores or refuses it as the chip
@@ -249,7 +257,8 @@ class Board:
             if _IMAGE_READ:
                 img = _MmioImage()
                 self._images.append((img, model))
-                valid, word = img.valid, img.word
+                valid = memoryview(img.valid).cast("B")        # (faster items than ctypes arrays)
+                word = memoryview(img.word).cast("B").cast("I")
                 drop = ctypes.addressof(img) + _MmioImage.valid.offset
                 live = [False]
 
@@ -543,7 +552,10 @@ class Board:
             self._idle = False
             self._stop_reason = None
             if st is not None:
-                st.idle, st.left, st.csr = 0, self.grant_until - self.ms, self.scs.csr
+                st.idle = 0
+                st.left = self.grant_until - self.ms
+                if st.csr != self.scs.csr:      # (a reset since the last run)
+                    st.csr = self.scs.csr
             if self._replay is not None and self._replay[0] != self.pc:
                 self._replay = None  # resumed elsewhere (a reset): nothing is replayed
             try:
