@@ -75,11 +75,32 @@ class Frame:
 
     def arbitration_bits(self) -> str:
         """The arbitration field as it goes on the wire: the lower string wins (dominant 0)."""
-        r = "1" if self.rtr else "0"
-        if self.extended:
-            b = format(self.can_id, "029b")
-            return b[:11] + "11" + b[11:] + r
-        return format(self.can_id, "011b") + r + "0"
+        key = (self.can_id, self.extended, self.rtr)
+        a = _arb_cache.get(key)
+        if a is None:
+            r = "1" if self.rtr else "0"
+            if self.extended:
+                b = format(self.can_id, "029b")
+                a = b[:11] + "11" + b[11:] + r
+            else:
+                a = format(self.can_id, "011b") + r + "0"
+            if len(_arb_cache) < 4096:
+                _arb_cache[key] = a
+        return a
+
+
+_arb_cache: dict[tuple, str] = {}   # (can_id, extended, rtr) -> arbitration field
+
+
+def _image_groups() -> dict[int, tuple[int, ...]]:
+    """Registers read together (offsets): a register image fills the whole group at the first
+    read of one of them: the status the driver polls every ms, and each FIFO's output mailbox."""
+    status = (TSR, RF0R, RF1R, ESR)
+    groups = {o: status for o in status}
+    for fifo in (RX_BASE, RX_BASE + 16):
+        mailbox = tuple(fifo + w for w in range(0, 16, 4))
+        groups.update({o: mailbox for o in mailbox})
+    return groups
 
 
 def frame_from_ir(tir: int, tdtr: int, tdlr: int, tdhr: int) -> Frame:
@@ -91,7 +112,13 @@ def frame_from_ir(tir: int, tdtr: int, tdlr: int, tdhr: int) -> Frame:
 
 
 class BxCan:
-    """The CAN1 registers and their behaviour; read/write take word offsets from the base."""
+    """The CAN1 registers and their behaviour; read/write take word offsets from the base.
+
+    Reads have no side effects, so the board may serve them from a register image (stm32.py):
+    every method that changes what a register reads calls changed() first, which drops it."""
+
+    changed = staticmethod(lambda: None)   # set by the board that serves reads from an image
+    IMAGE_GROUPS = None   # below the class
 
     def __init__(self, name: str = "can1"):
         self.name = name
@@ -99,12 +126,14 @@ class BxCan:
 
     # -- reset values (24.9.2, 24.9.4) --------------------------------------------------------
     def reset(self) -> None:
+        self.changed()
         self.mcr = 0x00010002
         self.ier = 0
         self.btr = 0x01230000
         self.inak, self.slak = False, True
         self.tx = [[0, 0, 0, 0] for _ in range(3)]   # TIR TDTR TDLR TDHR
         self.tx_pending = [False] * 3
+        self._txf: list[Optional[Frame]] = [None] * 3  # mailbox_frame of each mailbox, until it is written
         self.tx_order = [0] * 3                       # request order (TXFP = 1)
         self.tx_seq = 0
         self.tsr_status = [0] * 3                     # RQCP TXOK ALST TERR bits (0..3) per mailbox
@@ -124,20 +153,21 @@ class BxCan:
 
     # -- register interface -------------------------------------------------------------------
     def read(self, off: int) -> int:
+        # the status registers that the driver polls every ms first
+        if off == RF0R or off == RF1R:
+            i = (off - RF0R) // 4
+            n = len(self.fifo[i])
+            return n | (RF_FULL if n == 3 else 0) | (RF_FOVR if self.fovr[i] else 0)
+        if off == TSR:
+            return self._tsr()
+        if off == ESR:
+            return self._esr()
         if off == MCR:
             return self.mcr
         if off == MSR:
             return (MSR_INAK if self.inak else 0) | (MSR_SLAK if self.slak else 0) | (1 << 11) | (1 << 10)
-        if off == TSR:
-            return self._tsr()
-        if off in (RF0R, RF1R):
-            i = (off - RF0R) // 4
-            n = len(self.fifo[i])
-            return n | (RF_FULL if n == 3 else 0) | (RF_FOVR if self.fovr[i] else 0)
         if off == IER:
             return self.ier
-        if off == ESR:
-            return self._esr()
         if off == BTR:
             return self.btr
         if TX_BASE <= off < TX_BASE + 0x30:
@@ -170,6 +200,7 @@ class BxCan:
         return 0
 
     def write(self, off: int, v: int) -> None:
+        self.changed()
         v &= 0xFFFFFFFF
         if off == MCR:
             if v & MCR_RESET:  # software master reset (24.9.2): back to sleep mode
@@ -207,6 +238,7 @@ class BxCan:
             if self.tx_pending[mb]:
                 return  # 24.7.1: a mailbox that is not empty cannot be written
             self.tx[mb][reg // 4] = v
+            self._txf[mb] = None
             if reg == 0 and v & 1:
                 self.tx_pending[mb] = True
                 self.tsr_status[mb] = 0  # RQCP cleared by a new request
@@ -235,6 +267,10 @@ class BxCan:
             self.inak = self.slak = False
 
     def _tsr(self) -> int:
+        p = self.tx_pending
+        if not (p[0] or p[1] or p[2]):   # all empty: TME0..2, CODE 0, no LOW bits
+            st = self.tsr_status
+            return (st[0] & 0xF) | (st[1] & 0xF) << 8 | (st[2] & 0xF) << 16 | 7 << 26
         v = 0
         empty = [mb for mb in range(3) if not self.tx_pending[mb]]
         for mb in range(3):
@@ -325,11 +361,15 @@ class BxCan:
         return not self.inak and not self.slak and not self.boff
 
     def mailbox_frame(self, mb: int) -> Frame:
-        return frame_from_ir(*self.tx[mb])
+        f = self._txf[mb]
+        if f is None:
+            f = self._txf[mb] = frame_from_ir(*self.tx[mb])
+        return f
 
     def tx_candidate(self) -> Optional[int]:
         """The mailbox this cell offers to the bus now, or None."""
-        if not self.participating():
+        p = self.tx_pending
+        if not (p[0] or p[1] or p[2]) or not self.participating():
             return None
         pend = [mb for mb in range(3) if self.tx_pending[mb]]
         return min(pend, key=self._priority_key) if pend else None
@@ -337,6 +377,7 @@ class BxCan:
     def tx_result(self, mb: int, ok: bool, lost_arbitration: bool = False, lec: int = LEC_BIT_DOMINANT) -> None:
         """The end of a transmission attempt of mailbox mb (24.7.1, 24.7.6)."""
         if ok:
+            self.changed()
             self.tx_pending[mb] = False
             self.tsr_status[mb] = 0b0011  # RQCP + TXOK
             self.tec = max(0, self.tec - 1)
@@ -344,9 +385,11 @@ class BxCan:
             return
         if lost_arbitration:
             if self.mcr & MCR_NART:
+                self.changed()
                 self.tx_pending[mb] = False
                 self.tsr_status[mb] = 0b0101  # RQCP + ALST
-            return
+            return                        # (retried: nothing a register shows changes)
+        self.changed()
         self.lec = lec
         self.stats["tx_err"] += 1
         if not (lec == LEC_ACK and self.tec > 127):  # ISO 11898-1: no ACK while passive: no +8
@@ -366,6 +409,7 @@ class BxCan:
         """n bit times of the bus in which this cell counts recessive-bit sequences towards
         leaving bus-off (an idle bus, or the 11 recessive bits that end each frame)."""
         if self.boff and (self.recovery_armed or self.mcr & MCR_ABOM):
+            self.changed()
             self.recovery_bits += n
             if self.recovery_bits >= BUS_OFF_RECOVERY_BITS:
                 self.boff = False
@@ -378,13 +422,15 @@ class BxCan:
         if not self.participating():
             return "off"
         if self.rec > 0:
+            self.changed()
             self.rec = self.rec - 1 if self.rec <= 127 else 120
         if self.fmr & 1:
             return "filtered"  # filter init mode: reception deactivated
         m = self.filter_match(f)
         if m is None:
-            self.stats["rx_filtered"] += 1
+            self.stats["rx_filtered"] += 1   # (no register shows it)
             return "filtered"
+        self.changed()
         fifo, fmi = m
         q = self.fifo[fifo]
         if len(q) >= 3:
@@ -398,3 +444,6 @@ class BxCan:
         q.append((f, fmi))
         self.stats["rx_ok"] += 1
         return "accepted"
+
+
+BxCan.IMAGE_GROUPS = _image_groups()

@@ -94,7 +94,12 @@ class Rcc:
 
 class Gpio:
     """One GPIO port (RM0008 9.2): CRL/CRH storage, IDR from the pins (inputs from the
-    harness; outputs read back their ODR level), ODR, BSRR/BRR set/reset ODR bits."""
+    harness; outputs read back their ODR level), ODR, BSRR/BRR set/reset ODR bits.
+    Reads have no side effects; changed() is called at every change of state (as in
+    bxcan.BxCan: the board may serve reads from a register image)."""
+
+    changed = staticmethod(lambda: None)
+    IMAGE_AFTER_WRITE = (0x0C,)   # ODR, for the writes to BSRR/BRR that change nothing (stm32.py)
 
     def __init__(self, name: str, base: int):
         self.name, self.BASE = name, base
@@ -103,6 +108,7 @@ class Gpio:
         self.reset()
 
     def reset(self) -> None:
+        self.changed()
         self.crl = self.crh = 0x44444444  # floating inputs
         self.odr = 0
         self.lckr = 0
@@ -116,28 +122,39 @@ class Gpio:
     def idr(self) -> int:
         # per pin: output -> ODR level; driven from outside -> that level; input with
         # pull (CNF = 10) -> the pull that ODR selects; floating/analog undriven -> 0
-        out_mask = pull_mask = 0
-        for pin in range(16):
-            m = ((self.crl if pin < 8 else self.crh) >> (4 * (pin % 8))) & 0xF
-            if m & 3:
-                out_mask |= 1 << pin
-            elif m == 0x8:
-                pull_mask |= 1 << pin
+        if self._masks_of != (self.crl, self.crh):   # read every ms: the masks only when CRL/CRH change
+            out_mask = pull_mask = 0
+            for pin in range(16):
+                m = ((self.crl if pin < 8 else self.crh) >> (4 * (pin % 8))) & 0xF
+                if m & 3:
+                    out_mask |= 1 << pin
+                elif m == 0x8:
+                    pull_mask |= 1 << pin
+            self._masks_of, self._masks = (self.crl, self.crh), (out_mask, pull_mask)
+        out_mask, pull_mask = self._masks
         ext = self.driven & ~out_mask
         return ((self.odr & out_mask) | (self.pins_in & ext) | (self.odr & pull_mask & ~ext & ~out_mask)) & 0xFFFF
 
+    _masks_of = None
+
     def drive(self, pin: int, level: int | None) -> None:
         """The outside world drives pin to level (0/1), or lets it float (None)."""
+        before = (self.driven, self.pins_in)
         if level is None:
             self.driven &= ~(1 << pin)
         else:
             self.driven |= 1 << pin
             self.pins_in = (self.pins_in & ~(1 << pin)) | ((level & 1) << pin)
+        if (self.driven, self.pins_in) != before:
+            self.changed()
 
     def read(self, off: int) -> int:
-        return {0x00: self.crl, 0x04: self.crh, 0x08: self.idr(), 0x0C: self.odr, 0x18: self.lckr}.get(off, 0)
+        if off == 0x08:
+            return self.idr()
+        return {0x00: self.crl, 0x04: self.crh, 0x0C: self.odr, 0x18: self.lckr}.get(off, 0)
 
     def write(self, off: int, v: int) -> None:
+        before = (self.crl, self.crh, self.odr, self.lckr)
         if off == 0x00:
             self.crl = v
         elif off == 0x04:
@@ -150,6 +167,8 @@ class Gpio:
             self.odr &= ~v & 0xFFFF
         elif off == 0x18:
             self.lckr = v
+        if (self.crl, self.crh, self.odr, self.lckr) != before:   # (the LED is set every ms)
+            self.changed()
 
 
 class Adc:

@@ -3,11 +3,19 @@ vector, with the peripheral models of periph.py and bxcan.py behind Unicorn mmio
 
 Memory (RM0008 3.3, Table 3): flash 128 KB at 0x08000000, aliased at 0 (BOOT0 = 0);
 system memory with the flash size and the 96-bit unique id (0x1FFFF7E0, 0x1FFFF7E8);
-SRAM 20 KB; the peripheral pages the port uses. Plain storage (TIM2..4, AFIO/EXTI, PWR,
-BKP, DBGMCU, the NVIC priority registers) is RAM without hooks; RCC, GPIO A/B/C, ADC1,
-IWDG, CAN1, the flash interface (FPEC, flash.py) and the SCS page (SysTick, SCB) go through
-callbacks. Any other access stops the board with the address named (BoardError): nothing
-is silently unmodelled.
+SRAM 20 KB (read/write, executable from the first fetch there: Unicorn's stores to
+executable pages are slower); the peripheral pages the port uses. Plain storage (TIM2..4,
+AFIO/EXTI, PWR, BKP, DBGMCU, the NVIC priority registers) is RAM without hooks; RCC, GPIO
+A/B/C, ADC1, IWDG, CAN1, the flash interface (FPEC, flash.py) and the SCS page (SysTick,
+SCB) go through callbacks. Any other access stops the board with the address named
+(BoardError): nothing is silently unmodelled.
+
+Speed: the callbacks are registered with Unicorn's C API (one Python frame per access). The
+registers polled every ms are answered without Python (mmio_image.c, build/host/
+libwnmmio.so): bxCAN and GPIO reads from a register image that the model drops whenever
+its state changes (their reads have no side effects), a GPIO BSRR/BRR write that leaves ODR
+as it is, and the SysTick read that finds no granted time left. Without the library all of
+them go to Python, with the same results.
 
 The flash is executable memory that the bus cannot write: a CPU store to it reaches the
 FPEC model (a write-protection hook), which programs, ignores or refuses it as the chip
@@ -36,11 +44,12 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from unicorn import UC_ARCH_ARM, UC_HOOK_MEM_INVALID, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
+from unicorn import UC_ARCH_ARM, UC_ERR_FETCH_PROT, UC_HOOK_MEM_INVALID, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
 from unicorn.arm_const import UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_SP, UC_ARM_REG_XPSR, UC_ARM_REG_R0
 
 from unicorn import UC_MEM_WRITE_PROT
 from unicorn.arm_const import UC_ARM_REG_BASEPRI, UC_ARM_REG_CONTROL, UC_ARM_REG_FAULTMASK, UC_ARM_REG_PRIMASK
+from unicorn.unicorn_py3.unicorn import MMIO_READ_CFUNC, MMIO_WRITE_CFUNC, uclib
 
 from .bxcan import BxCan
 from .flash import Fpec, FlashBusError, PowerCut
@@ -98,6 +107,33 @@ class _Watch:
 _WATCH = _Watch()
 
 
+class _MmioImage(ctypes.Structure):
+    """wn_mmio_image_t of mmio_image.c: a page's register words, which of them are valid, and
+    the Python read that fills them."""
+    _fields_ = [("word", ctypes.c_uint32 * 256), ("valid", ctypes.c_uint8 * 256), ("fallback", MMIO_READ_CFUNC),
+                ("write_fallback", MMIO_WRITE_CFUNC)]
+
+
+class _SysTick(ctypes.Structure):
+    """wn_systick_t of mmio_image.c: SYST_CSR and the granted ms left, as the board holds them."""
+    _fields_ = [("csr", ctypes.c_uint32), ("left", ctypes.c_int32), ("idle", ctypes.c_uint8),
+                ("fallback", MMIO_READ_CFUNC), ("emu_stop", ctypes.c_void_p)]
+
+
+def _mmio_image_lib():
+    """build/host/libwnmmio.so (mk/board_emu.mk), or None: then every read calls Python."""
+    from .. import paths
+    path = paths.BUILD / "host" / "libwnmmio.so"
+    if not path.exists():
+        return None
+    lib = ctypes.CDLL(str(path))
+    return (ctypes.cast(lib.wn_mmio_image_read, MMIO_READ_CFUNC), lib, ctypes.cast(lib.wn_systick_read, MMIO_READ_CFUNC),
+            ctypes.cast(lib.wn_gpio_image_write, MMIO_WRITE_CFUNC))
+
+
+_IMAGE_READ = None
+
+
 class BoardError(RuntimeError):
     """The board did something the model refuses (named address, clock, fault)."""
 
@@ -136,20 +172,38 @@ class Board:
         uc.mem_map(SYSMEM_BASE, 0x1000, 1)
         uc.mem_write(FSIZE_ADDR, (128).to_bytes(2, "little"))
         uc.mem_write(UID_ADDR, uid[:12])
-        uc.mem_map(SRAM_BASE, SRAM_SIZE, 7)
+        uc.mem_map(SRAM_BASE, SRAM_SIZE, 3)   # read/write; executable from the first fetch there (run_until)
+        self._pages = {}      # the storage pages in host memory, so that the harness reads TIM4 directly
         for base, size, _n in RAM_PAGES:
-            uc.mem_map(base, size, 3)
+            buf = self._pages[base] = ctypes.create_string_buffer(size)
+            uc.mem_map_ptr(base, size, 3, ctypes.addressof(buf))
+        self._tim4 = ctypes.addressof(self._pages[0x40000000]) + TIM4_BASE - 0x40000000
+        self._pwm_key = self._pwm = None
+        self._ram_exec = False
         self.rcc, self.adc, self.iwdg, self.scs, self.can = Rcc(), Adc(), Iwdg(), Scs(), BxCan()
         self.fpec = Fpec(self._flash, stall=self._stall, changed=self._flash_changed)
         self.gpio = {p: Gpio(p, b) for p, b in (("A", 0x40010800), ("B", 0x40010C00), ("C", 0x40011000))}
-        for model in (self.rcc, self.adc, self.iwdg, self.fpec, *self.gpio.values()):
+        self._mmio_refs: list = []
+        self._image_drops: list = []
+        self._pc_reg = ctypes.c_uint32()
+        self._pc_ref = ctypes.byref(self._pc_reg)
+        self._images: list[tuple[_MmioImage, object]] = []   # (image, model)
+        for model in (self.rcc, self.adc, self.iwdg, self.fpec):
             self._mmio(model.BASE, 0x400, model)
-        self._mmio(CAN1_BASE, 0x400, self.can)
+        for base, model in [(g.BASE, g) for g in self.gpio.values()] + [(CAN1_BASE, self.can)]:
+            self._mmio(base, 0x400, model, image=True)   # reads without side effects: an image
         for page in (0x000, 0xC00):
-            uc.mmio_map(0xE000E000 + page, 0x400,
-                        lambda uc, off, size, _ud, p=page: self._scs_read(uc, off, size, p), None,
-                        lambda uc, off, size, v, _ud, p=page: self._scs_write(uc, off, size, v, p), None)
-        uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid)
+            self._scs_page(page)
+        # The invalid-access hook covers everything but the plain RAM (SRAM and the storage
+        # pages), which cannot be accessed invalidly (SRAM fetches: run_until): Unicorn 2.1 takes
+        # the slow path (notdirty_write, a TB look-up) for every store to a page that a memory
+        # hook covers or that is executable, which was a third of the emulator's time.
+        lo = 0
+        for base, size in sorted([(SRAM_BASE, SRAM_SIZE)] + [(b, n) for b, n, _name in RAM_PAGES]):
+            if base > lo:
+                uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid, None, lo, base - 1)
+            lo = base + size
+        uc.hook_add(UC_HOOK_MEM_INVALID, self._invalid, None, lo, 0xFFFFFFFF)
         uc.ctl_exits_enabled(True)
         uc.ctl_set_exits([STOP_ADDR])
         self.ms = 0                # the board's SysTick ms since power-on (model time)
@@ -170,42 +224,148 @@ class Board:
         self.cpu_reset()
 
     # -- memory-mapped models -----------------------------------------------------------------
-    def _mmio(self, base: int, size: int, model) -> None:
-        def rd(uc, off, size, _ud, m=model):
-            if self._undo:
-                self._settle()
+    # Every register access of the firmware to a modelled block is one call of these (about
+    # ten per board and ms), so they are registered with Unicorn's C API directly
+    # (_mmio_map_raw) instead of through uc.mmio_map, whose three Python frames per access
+    # around them cost more than the models themselves. An exception in one is handled as
+    # the binding's own callbacks handle it (_hook_failed): kept, the run stopped, raised by
+    # emu_start.
+    def _mmio_map_raw(self, base: int, size: int, rd, wr) -> None:
+        r, w = MMIO_READ_CFUNC(rd), MMIO_WRITE_CFUNC(wr)
+        self._mmio_refs.append((r, w))       # alive as long as the board
+        status = uclib.uc_mmio_map(self.uc._uch, base, size, r, None, w, None)
+        if status != 0:
+            raise UcError(status)
+
+    def _hook_failed(self, e: BaseException) -> int:
+        if self.uc._hook_exception is None:
+            self.uc._hook_exception = e
+        self.uc.emu_stop()
+        return 0
+
+    def _mmio(self, base: int, size: int, model, image: bool = False) -> None:
+        """image: the model's reads have no side effects and it calls model.changed() before
+        every change of its state (bxcan.BxCan, periph.Gpio); its registers are then read from
+        a register image in C (mmio_image.c) once read, until the model changes."""
+        global _IMAGE_READ
+        read, write = model.read, model.write
+        groups = getattr(model, "IMAGE_GROUPS", {})
+        img = None
+        if image:
+            if _IMAGE_READ is None:
+                _IMAGE_READ = _mmio_image_lib() or False
+            if _IMAGE_READ:
+                img = _MmioImage()
+                self._images.append((img, model))
+                valid = memoryview(img.valid).cast("B")        # (faster items than ctypes arrays)
+                word = memoryview(img.word).cast("B").cast("I")
+                drop = ctypes.addressof(img) + _MmioImage.valid.offset
+                live = [False]
+
+                def changed():
+                    if live[0]:
+                        live[0] = False
+                        ctypes.memset(drop, 0, 256)
+                model.changed = changed
+                self._image_drops.append(changed)
+        after_write = getattr(model, "IMAGE_AFTER_WRITE", ()) if img is not None else ()
+
+        def rd(_h, off, size, _ud):
             try:
-                v = m.read(off & ~3)
-            except BoardStop as e:
-                return self._stop(str(e)) or 0
-            return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+                if self._undo:
+                    self._settle()
+                try:
+                    v = read(off & ~3) & 0xFFFFFFFF
+                    if img is not None and not self._undo and self._replay is None:
+                        word[off >> 2] = v
+                        valid[off >> 2] = 1
+                        live[0] = True
+                        for o in groups.get(off & ~3, ()):   # the registers read with it
+                            word[o >> 2] = read(o) & 0xFFFFFFFF
+                            valid[o >> 2] = 1
+                    return (v >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+                except BoardStop as e:
+                    return self._stop(str(e)) or 0
+            except BaseException as e:
+                return self._hook_failed(e)
 
-        def wr(uc, off, size, value, _ud, m=model, base=base):
-            if self._undo:
-                self._settle()
-            if self._replay is not None and self._replayed(("mmio", base + off, value)):
-                return
+        def wr(_h, off, size, value, _ud):
             try:
-                m.write(off & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
-            except BoardStop as e:
-                self._stop(str(e))
-            except PowerCut as e:           # an erase started by FLASH_CR.STRT
-                self.power_off(str(e))
-            if self._stop_reason == "stall":
-                self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
-        self.uc.mmio_map(base, size, rd, None, wr, None)
+                if self._undo:
+                    self._settle()
+                if self._replay is not None and self._replayed(("mmio", base + off, value)):
+                    return
+                try:
+                    write(off & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+                except BoardStop as e:
+                    self._stop(str(e))
+                except PowerCut as e:           # an erase started by FLASH_CR.STRT
+                    self.power_off(str(e))
+                if self._stop_reason == "stall":
+                    self._replay = (None, ("mmio", base + off, value), None)   # pc: when stopped
+                    self._drop_images()     # (no write may be passed over in C while it is pending)
+                elif after_write and not self._undo and self._replay is None:
+                    for o in after_write:   # what the C write needs to know (wn_gpio_image_write)
+                        word[o >> 2] = read(o) & 0xFFFFFFFF
+                        valid[o >> 2] = 1
+                        live[0] = True
+            except BaseException as e:
+                self._hook_failed(e)
+        if img is None:
+            self._mmio_map_raw(base, size, rd, wr)
+            return
+        img.fallback = MMIO_READ_CFUNC(rd)
+        w = img.write_fallback = MMIO_WRITE_CFUNC(wr)
+        self._mmio_refs.append((img, w))
+        cw = _IMAGE_READ[3] if after_write and len(_IMAGE_READ) > 3 else w
+        status = uclib.uc_mmio_map(self.uc._uch, base, size, _IMAGE_READ[0], ctypes.byref(img), cw, ctypes.byref(img))
+        if status != 0:
+            raise UcError(status)
 
-    def _scs_read(self, uc, off, size, base):
-        off += base
-        if off & ~3 == 0x10:
-            return self._systick_csr()
-        return (self.scs.read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+    def _drop_images(self) -> None:
+        for changed in self._image_drops:
+            changed()
 
-    def _scs_write(self, uc, off, size, value, base):
-        try:
-            self.scs.write((off + base) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
-        except BoardStop as e:
-            self._stop(str(e))
+    def _scs_page(self, page: int) -> None:
+        scs = self.scs
+
+        def rd(_h, off, size, _ud):
+            try:
+                off += page
+                if off & ~3 == 0x10:
+                    return self._systick_csr()
+                return (scs.read(off & ~3) >> (8 * (off & 3))) & ((1 << (8 * size)) - 1)
+            except BaseException as e:
+                return self._hook_failed(e)
+
+        def wr(_h, off, size, value, _ud):
+            try:
+                try:
+                    scs.write((off + page) & ~3, (value << (8 * (off & 3))) & 0xFFFFFFFF)
+                except BoardStop as e:
+                    self._stop(str(e))
+                if st is not None:
+                    st.csr = scs.csr
+            except BaseException as e:
+                self._hook_failed(e)
+        global _IMAGE_READ
+        if _IMAGE_READ is None:
+            _IMAGE_READ = _mmio_image_lib() or False
+        st = None
+        if page == 0 and _IMAGE_READ and len(_IMAGE_READ) > 2:
+            # the idle SysTick reads in C (mmio_image.c); self._systick keeps it in step
+            st = self._systick = _SysTick()
+            st.fallback = MMIO_READ_CFUNC(rd)
+            st.emu_stop = ctypes.cast(uclib.uc_emu_stop, ctypes.c_void_p)
+            w = MMIO_WRITE_CFUNC(wr)
+            self._mmio_refs.append((st, w))
+            status = uclib.uc_mmio_map(self.uc._uch, 0xE000E000, 0x400, _IMAGE_READ[2], ctypes.byref(st), w, None)
+            if status != 0:
+                raise UcError(status)
+            return
+        self._mmio_map_raw(0xE000E000 + page, 0x400, rd, wr)
+
+    _systick: Optional[_SysTick] = None
 
     def _invalid(self, uc, access, address, size, value, _ud):
         if access == UC_MEM_WRITE_PROT and (address < FLASH_SIZE or FLASH_BASE <= address < FLASH_BASE + FLASH_SIZE):
@@ -232,6 +392,7 @@ class Board:
             self._replay = None
             if held != (value & ((1 << (8 * size)) - 1)).to_bytes(size, "little"):
                 self._undo.append((off, held))
+                self._drop_images()
             return True
         try:
             held = self.fpec.cpu_write(address, size, value)
@@ -243,8 +404,10 @@ class Board:
             return False
         if held != (value & ((1 << (8 * size)) - 1)).to_bytes(size, "little"):
             self._undo.append((off, held))   # put back at the next peripheral access
+            self._drop_images()              # (which must reach Python to do it)
         if self._stop_reason == "stall":
             self._replay = (None, key, held)
+            self._drop_images()
         return True
 
     def _replayed(self, key) -> bool:
@@ -316,18 +479,26 @@ class Board:
             return csr
         if self.ms >= self.grant_until:
             self._idle = True
-            self.uc.emu_stop()
+            uclib.uc_emu_stop(self.uc._uch)   # (uc.emu_stop without the binding's layer)
             return csr
-        p = self.systick_period_us()
-        if abs(p - 1000.0) > 1e-6:
-            self._stop(f"SysTick period is {p:.3f} us (LOAD {self.scs.rvr}, HCLK {self.rcc.hclk_hz()} Hz): "
-                       "the model grants whole ms")
-            return csr
+        # the period depends on these registers only (systick_period_us): checked when one changed
+        key = (csr & 4, self.scs.rvr, self.rcc.cfgr, self.rcc.cr)
+        if key != self._period_key:
+            p = self.systick_period_us()
+            if abs(p - 1000.0) > 1e-6:
+                self._stop(f"SysTick period is {p:.3f} us (LOAD {self.scs.rvr}, HCLK {self.rcc.hclk_hz()} Hz): "
+                           "the model grants whole ms")
+                return csr
+            self._period_key = key
         self._advance_ms()
         return csr | (1 << 16)
 
+    _period_key = None   # the registers of the last SysTick period found to be 1 ms
+
     def _advance_ms(self) -> None:
         self.ms += 1
+        if self._systick is not None:
+            self._systick.left = self.grant_until - self.ms
         for f in self.on_ms:
             f(self)
         if self.iwdg.elapse(1000):
@@ -376,25 +547,40 @@ class Board:
         if self.ms > ms:
             return                       # stalled by a flash operation past this ms
         self.grant_until = ms
+        st = self._systick
         while True:
             self._idle = False
             self._stop_reason = None
+            if st is not None:
+                st.idle = 0
+                st.left = self.grant_until - self.ms
+                if st.csr != self.scs.csr:      # (a reset since the last run)
+                    st.csr = self.scs.csr
             if self._replay is not None and self._replay[0] != self.pc:
                 self._replay = None  # resumed elsewhere (a reset): nothing is replayed
-            budget = max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US
             try:
                 if self.exact_budget:
-                    self.uc.emu_start(self.pc | 1, STOP_ADDR, count=budget)
+                    self._emu_start(max(1, (self.grant_until - self.ms + 1)) * 1000 * CYCLES_PER_US)
                 else:
                     _WATCH.arm(self)
                     try:
-                        self.uc.emu_start(self.pc | 1, STOP_ADDR)
+                        self._emu_start(0)
                     finally:
                         _WATCH.disarm()
             except UcError as e:
-                if self._stop_reason is None:
-                    self._stop_reason = f"fault: {e} at pc 0x{self.uc.reg_read(UC_ARM_REG_PC):08x}"
-            self.pc = self.uc.reg_read(UC_ARM_REG_PC)
+                pc = self._read_pc()
+                if (e.errno == UC_ERR_FETCH_PROT and self._stop_reason is None and not self._ram_exec
+                        and SRAM_BASE <= pc < SRAM_BASE + SRAM_SIZE):
+                    # code in RAM (the chip runs it): SRAM executable from now on, at the cost
+                    # of the slow stores there (__init__), and the run goes on from that fetch
+                    self._ram_exec = True
+                    self.uc.mem_protect(SRAM_BASE, SRAM_SIZE, 7)
+                    self._stop_reason = "ram code"
+                elif self._stop_reason is None:
+                    self._stop_reason = f"fault: {e} at pc 0x{pc:08x}"
+            self.pc = self._read_pc()
+            if st is not None and st.idle:
+                self._idle = True
             if self._replay is not None and self._replay[0] is None:
                 self._replay = (self.pc, *self._replay[1:])   # the store it resumes with
             if self._undo:
@@ -409,6 +595,8 @@ class Board:
                 return
             if reason == "stall":
                 return
+            if reason == "ram code":
+                continue
             if reason in ("IWDG", "SYSRESETREQ"):
                 self.system_reset(reason)
                 continue
@@ -421,6 +609,24 @@ class Board:
             # passes without the firmware, and the watchdog counts it.
             if not self.hang_until(self.grant_until, reason or "no SysTick read for the granted time"):
                 return
+
+    def _emu_start(self, count: int) -> None:
+        """uc.emu_start(self.pc | 1, STOP_ADDR, count=count), without the binding's layer
+        (the same steps: a hook's exception is raised after the run)."""
+        uc = self.uc
+        uc._hook_exception = None
+        status = uclib.uc_emu_start(uc._uch, self.pc | 1, STOP_ADDR, 0, count)
+        if status != 0:
+            raise UcError(status)
+        if uc._hook_exception is not None:
+            raise uc._hook_exception
+
+    def _read_pc(self) -> int:
+        """uc.reg_read(UC_ARM_REG_PC) without the binding's layers (once per run)."""
+        status = uclib.uc_reg_read(self.uc._uch, UC_ARM_REG_PC, self._pc_ref)
+        if status != 0:
+            raise UcError(status)
+        return self._pc_reg.value
 
     last_hang: Optional[str] = None
 
@@ -453,7 +659,14 @@ class Board:
         """Pulse width of TIM4 CH1..CH3 (PB6, PB7, PB8) in us, 0 = no pulses: the timer
         (RM0008 15.3.9 PWM mode) must run, the channel be enabled in PWM mode 1 and its pin
         be an alternate-function output, with TIM4 and GPIOB clocked."""
-        raw = self.uc.mem_read(TIM4_BASE, 0x40)
+        raw = ctypes.string_at(self._tim4, 0x40)
+        rcc, gpio = self.rcc, self.gpio["B"]
+        key = (raw, rcc.cfgr, rcc.cr, rcc.regs[0x18], rcc.regs[0x1C], gpio.crl, gpio.crh)
+        if key != self._pwm_key:    # read after every tick: computed when something changed
+            self._pwm_key, self._pwm = key, self._pwm_pulses(raw)
+        return list(self._pwm)
+
+    def _pwm_pulses(self, raw: bytes) -> list[int]:
         w = lambda o: int.from_bytes(raw[o:o + 4], "little")  # noqa: E731
         cr1, ccmr1, ccmr2, ccer, psc, arr = w(0x00), w(0x18), w(0x1C), w(0x20), w(0x28), w(0x2C)
         if not (cr1 & 1) or not self.rcc.apb1_enabled(2) or not self.rcc.apb2_enabled(3):
@@ -471,7 +684,7 @@ class Board:
         return out
 
     def pwm_period_us(self) -> float:
-        raw = self.uc.mem_read(TIM4_BASE, 0x30)
+        raw = ctypes.string_at(self._tim4, 0x30)
         psc, arr = int.from_bytes(raw[0x28:0x2C], "little"), int.from_bytes(raw[0x2C:0x30], "little")
         tim_clk = self.rcc.pclk1_hz() * (1 if ((self.rcc.cfgr >> 8) & 7) < 4 else 2)
         return (psc + 1) * (arr + 1) * 1e6 / tim_clk
