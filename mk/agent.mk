@@ -13,13 +13,15 @@ AGENT_PY  := tools/vectors/agent.py $(wildcard host_sim/walknet_sim/reference/*.
 
 $(AGENT_VEC): $(VENV)/.stamp $(AGENT_PY)
 	@mkdir -p $(dir $@)
-	$(VPY) tools/vectors/agent.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/vectors/agent.py $@
 
 $(BUILD)/tests/firmware/test_agent: $(AGENT_VEC)
 
 $(BUILD)/demo: firmware/port/host/demo.c $(BUILD)/host/libwalknet.a
 	@mkdir -p $(dir $@)
-	$(CC) $(WN_CFLAGS_COMMON) -O2 -g $< $(BUILD)/host/libwalknet.a -o $@
+	$(call msg,LD,$@)
+	$(Q)$(CC) $(WN_CFLAGS_COMMON) -O2 -g $< $(BUILD)/host/libwalknet.a -o $@
 
 .PHONY: demo
 demo: $(BUILD)/demo

@@ -57,60 +57,69 @@ $(ARM_CONF):
 	@mkdir -p $(dir $@) && rm -f $(ARM_DIR)/conf-*.stamp && touch $@
 
 define ARM_CPU_RULES
-$(ARM_DIR)/$(1)/obj/%.o: %.c $(ARM_HDRS) $(ARM_CONF) | $(DEBIAN_STAMP)
+$(ARM_DIR)/$(1)/obj/%.o: %.c $(ARM_HDRS) $(ARM_CONF) | $(call SETUP_STAMP,arm)
 	@mkdir -p $$(dir $$@)
-	$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) $(ARM_CORE_CFLAGS) $(ARM_EXTRA_CFLAGS) -c $$< -o $$@
+	$(call msg,ARMCC,$$<)
+	$(Q)$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) $(ARM_CORE_CFLAGS) $(ARM_EXTRA_CFLAGS) -c $$< -o $$@
 
 # Negative control for the no-float check: deliberately uses float (no WN_CORE_BUILD).
-$(ARM_DIR)/$(1)/obj/canary/%.o: tests/qemu/%.c $(ARM_HDRS) | $(DEBIAN_STAMP)
+$(ARM_DIR)/$(1)/obj/canary/%.o: tests/qemu/%.c $(ARM_HDRS) | $(call SETUP_STAMP,arm)
 	@mkdir -p $$(dir $$@)
-	$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) -c $$< -o $$@
+	$(call msg,ARMCC,$$<)
+	$(Q)$(ARM_CC) $(ARM_CFLAGS_BASE) -mcpu=$(ARM_MCPU_$(1)) -c $$< -o $$@
 
 $(ARM_DIR)/$(1)/libwalknet.a: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_AGENT_SRC))
-	rm -f $$@ && $(ARM_AR) rcs $$@ $$^
+	$(call msg,AR,$$@)
+	$(Q)rm -f $$@ && $(ARM_AR) rcs $$@ $$^
 
 # The runner image: only what the runner reaches (gc-sections), as on a real leg MCU.
 $(ARM_DIR)/$(1)/walknet-runner.elf: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC) $(ARM_RUNNER_SRC)) \
 		$(ARM_DIR)/$(1)/libwalknet.a $(ARM_LDS_$(1)) firmware/port/qemu/common.ld.inc
-	$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) -Wl,--gc-sections \
+	$(call msg,ARMLD,$$@)
+	$(Q)$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) -Wl,--gc-sections \
 		-Wl,-Map=$$(@:.elf=.map) -o $$@ $$(filter %.o,$$^) $(ARM_DIR)/$(1)/libwalknet.a
-	$(ARM_SIZE) $$@
+	$(Q)$(ARM_SIZE) $$@ $(QOUT)
 
 # The agent library image: every object of the core kept whole (no gc) for the check.
 $(ARM_DIR)/$(1)/walknet-lib.elf: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC) firmware/port/qemu/main_lib.c) \
 		$(ARM_DIR)/$(1)/libwalknet.a $(ARM_LDS_$(1)) firmware/port/qemu/common.ld.inc
-	$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) \
+	$(call msg,ARMLD,$$@)
+	$(Q)$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) \
 		-Wl,-Map=$$(@:.elf=.map) -o $$@ $$(filter %.o,$$^) \
 		-Wl,--whole-archive $(ARM_DIR)/$(1)/libwalknet.a -Wl,--no-whole-archive
-	$(ARM_SIZE) $$@
+	$(Q)$(ARM_SIZE) $$@ $(QOUT)
 
 ifneq ($(ARM_NODE_SRC),)
 $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_NODE_SRC) $(ARM_CODEC_C)): $(ARM_CODEC_H)
 $(ARM_DIR)/$(1)/libwalknet-node.a: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_AGENT_SRC) $(ARM_NODE_SRC) $(ARM_CODEC_C))
-	rm -f $$@ && $(ARM_AR) rcs $$@ $$^
+	$(call msg,AR,$$@)
+	$(Q)rm -f $$@ && $(ARM_AR) rcs $$@ $$^
 $(ARM_DIR)/$(1)/walknet-node-lib.elf: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC) firmware/port/qemu/main_lib.c) \
 		$(ARM_DIR)/$(1)/libwalknet-node.a $(ARM_LDS_$(1)) firmware/port/qemu/common.ld.inc
-	$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) \
+	$(call msg,ARMLD,$$@)
+	$(Q)$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) \
 		-Wl,-Map=$$(@:.elf=.map) -o $$@ $$(filter %.o,$$^) \
 		-Wl,--whole-archive $(ARM_DIR)/$(1)/libwalknet-node.a -Wl,--no-whole-archive
-	$(ARM_SIZE) $$@
+	$(Q)$(ARM_SIZE) $$@ $(QOUT)
 endif
 # The canary deliberately links float and heap code (the check must reject it); it is named
 # .canary, not .elf, so that nothing that scans build/ for firmware images mistakes it for one.
 
 $(ARM_DIR)/$(1)/nofloat-canary.canary: $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(ARM_PORT_SRC)) \
 		$(ARM_DIR)/$(1)/obj/canary/float_canary.o $(ARM_LDS_$(1))
-	$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) -Wl,--gc-sections \
+	$(call msg,ARMLD,$$@)
+	$(Q)$(ARM_CC) -mthumb -mcpu=$(ARM_MCPU_$(1)) $(ARM_LDFLAGS) -T $(ARM_LDS_$(1)) -Wl,--gc-sections \
 		--specs=nosys.specs -o $$@ $$(filter %.o,$$^)
 
 # Output of the fixed input sequence under QEMU: the semihosting console goes to a file
 # (a chardev), QEMU's own messages stay on stderr; a fault or timeout fails the rule.
-$(ARM_DIR)/$(1)/runner.txt: $(ARM_DIR)/$(1)/walknet-runner.elf
-	rm -f $$@.tmp
-	timeout 600 $(QEMU_ARM) -M $(ARM_BOARD_$(1)) -display none -monitor none -serial none \
+$(ARM_DIR)/$(1)/runner.txt: $(ARM_DIR)/$(1)/walknet-runner.elf | $(call SETUP_STAMP,qemu)
+	$(call msg,QEMU,$$@)
+	$(Q)rm -f $$@.tmp
+	$(Q)timeout 600 $(QEMU_ARM) -M $(ARM_BOARD_$(1)) -display none -monitor none -serial none \
 		-chardev file,id=semi,path=$$@.tmp -semihosting-config enable=on,target=native,chardev=semi \
 		-kernel $$< || { rc=$$$$?; echo "QEMU $(1) run failed (exit $$$$rc)"; tail -3 $$@.tmp; exit 1; }
-	mv $$@.tmp $$@
+	$(Q)mv $$@.tmp $$@
 endef
 $(foreach c,$(ARM_CPUS),$(eval $(call ARM_CPU_RULES,$(c))))
 
@@ -118,20 +127,25 @@ $(foreach c,$(ARM_CPUS),$(eval $(call ARM_CPU_RULES,$(c))))
 ARM_HOST_LIB := $(if $(filter 1,$(ARM_STUB)),$(ARM_DIR)/host/stub_agent.o,$(BUILD)/host/libwalknet.a)
 $(ARM_DIR)/host/stub_agent.o: tests/qemu/stub_agent.c $(ARM_HDRS)
 	@mkdir -p $(dir $@)
-	$(CC) $(HOST_CFLAGS) -c $< -o $@
+	$(call msg,CC,$<)
+	$(Q)$(CC) $(HOST_CFLAGS) -c $< -o $@
 $(ARM_DIR)/host/%.o: firmware/port/common/%.c $(ARM_HDRS) $(ARM_CONF)
 	@mkdir -p $(dir $@)
-	$(CC) $(HOST_CFLAGS) -Ifirmware/port/common -DWN_RUNNER_TICKS=$(RUNNER_TICKS) -c $< -o $@
+	$(call msg,CC,$<)
+	$(Q)$(CC) $(HOST_CFLAGS) -Ifirmware/port/common -DWN_RUNNER_TICKS=$(RUNNER_TICKS) -c $< -o $@
 # run_host.c is host code (stdio, clock): compiled without the float poison.
 $(ARM_DIR)/host/run_host.o: firmware/port/common/run_host.c $(ARM_HDRS) $(ARM_CONF)
 	@mkdir -p $(dir $@)
-	$(CC) $(filter-out -DWN_CORE_BUILD,$(HOST_CFLAGS)) -Ifirmware/port/common \
+	$(call msg,CC,$<)
+	$(Q)$(CC) $(filter-out -DWN_CORE_BUILD,$(HOST_CFLAGS)) -Ifirmware/port/common \
 		-DWN_RUNNER_TICKS=$(RUNNER_TICKS) -c $< -o $@
 $(ARM_DIR)/host/walknet-runner: $(ARM_DIR)/host/run_host.o $(ARM_DIR)/host/runner.o \
 		$(ARM_DIR)/host/hexline.o $(ARM_HOST_LIB)
-	$(CC) -o $@ $^
+	$(call msg,LD,$@)
+	$(Q)$(CC) -o $@ $^
 $(ARM_DIR)/host/runner.txt: $(ARM_DIR)/host/walknet-runner
-	$< > $@.tmp && mv $@.tmp $@
+	$(call msg,RUN,$@)
+	$(Q)$< > $@.tmp && mv $@.tmp $@
 
 ARM_RUNNER_ELFS := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/walknet-runner.elf)
 ARM_LIB_ELFS    := $(foreach c,$(ARM_CPUS),$(ARM_DIR)/$(c)/walknet-lib.elf) \

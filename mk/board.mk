@@ -47,7 +47,8 @@ $(shell mkdir -p $(BOARD_DIR) && echo "app $(WN_APP_VERSION) boot $(WN_BOOT_VERS
 # ---- flash_map.ld: the linker scripts' numbers, from flash_map.h (never typed twice) ----
 $(BOARD_DIR)/flash_map.ld: firmware/boot/flash_map.h
 	@mkdir -p $(dir $@)
-	sed -n 's/^[[:space:]]*\(WN_[A-Z0-9_]*\)[[:space:]]*=[[:space:]]*\(0x[0-9A-Fa-f]*\|[0-9][0-9]*\)[[:space:]]*,\{0,1\}[[:space:]]*\(\/\*.*\)\{0,1\}$$/\1 = \2;/p' $< > $@
+	$(call msg,GEN,$@)
+	$(Q)sed -n 's/^[[:space:]]*\(WN_[A-Z0-9_]*\)[[:space:]]*=[[:space:]]*\(0x[0-9A-Fa-f]*\|[0-9][0-9]*\)[[:space:]]*,\{0,1\}[[:space:]]*\(\/\*.*\)\{0,1\}$$/\1 = \2;/p' $< > $@
 	@grep -q '^WN_BOOT_REQUEST_ADDR = ' $@ && grep -q '^WN_IMAGE_HEADER_OFFSET = ' $@ || { echo "$@: flash_map.h not parsed"; rm -f $@; exit 1; }
 
 BOARD_PREFIX ?= arm-none-eabi-
@@ -74,17 +75,20 @@ BOARD_ELF    := $(BOARD_DIR)/walknet-leg.elf
 BOARD_APP_FLAGS := $(call board_stamp_flags,WN_IMAGE_MAGIC_APP,$(BOARD_APP_VERSION_PARTS)) \
                    -DWN_FW_VERSION=$(shell printf '0x%02X%02Xu' $(word 1,$(BOARD_APP_VERSION_PARTS)) $(word 2,$(BOARD_APP_VERSION_PARTS)))
 
-$(BOARD_DIR)/obj/%.o: %.c $(BOARD_DEPS) | $(DEBIAN_STAMP)
+$(BOARD_DIR)/obj/%.o: %.c $(BOARD_DEPS) | $(call SETUP_STAMP,arm)
 	@mkdir -p $(dir $@)
-	$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) $(BOARD_APP_FLAGS) -c $< -o $@
+	$(call msg,ARMCC,$<)
+	$(Q)$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) $(BOARD_APP_FLAGS) -c $< -o $@
 
 $(BOARD_LINKED): $(BOARD_OBJ) $(BOARD_LDS) $(BOARD_DIR)/flash_map.ld
-	$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -T $(BOARD_LDS) -Wl,-Map=$(BOARD_DIR)/walknet-leg.map -o $@ $(BOARD_OBJ)
+	$(call msg,ARMLD,$@)
+	$(Q)$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -T $(BOARD_LDS) -Wl,-Map=$(BOARD_DIR)/walknet-leg.map -o $@ $(BOARD_OBJ)
 
 # Sealed by tools/app_image.py: length + CRC32 into the header; .bin/.hex from 0x08002000
 # (unconfirmed, for walknet-flash) and -probe.hex (VALID, for make flash).
 $(BOARD_ELF): $(BOARD_LINKED) tools/app_image.py firmware/boot/image_header.h firmware/boot/flash_map.h $(VENV)/.stamp
-	$(VPY) tools/app_image.py $< --kind app --out $(BOARD_DIR)/walknet-leg --objcopy $(BOARD_PREFIX)objcopy
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/app_image.py $< --kind app --out $(BOARD_DIR)/walknet-leg --objcopy $(BOARD_PREFIX)objcopy
 $(BOARD_DIR)/walknet-leg.bin $(BOARD_DIR)/walknet-leg.hex $(BOARD_DIR)/walknet-leg-probe.hex: $(BOARD_ELF)
 	@test -f $@
 
@@ -99,15 +103,18 @@ BOARD_BL_LINKED := $(BOARD_DIR)/boot-obj/walknet-boot-linked.elf
 BOARD_BL_ELF    := $(BOARD_DIR)/walknet-boot.elf
 BOARD_BL_FLAGS  := $(call board_stamp_flags,WN_IMAGE_MAGIC_BOOT,$(BOARD_BOOT_VERSION_PARTS))
 
-$(BOARD_DIR)/boot-obj/%.o: %.c $(BOARD_DEPS) | $(DEBIAN_STAMP)
+$(BOARD_DIR)/boot-obj/%.o: %.c $(BOARD_DEPS) | $(call SETUP_STAMP,arm)
 	@mkdir -p $(dir $@)
-	$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) $(BOARD_BL_FLAGS) -c $< -o $@
+	$(call msg,ARMCC,$<)
+	$(Q)$(BOARD_PREFIX)gcc $(BOARD_CFLAGS) $(BOARD_BL_FLAGS) -c $< -o $@
 
 $(BOARD_BL_LINKED): $(BOARD_BL_OBJ) $(BOARD_BL_LDS) $(BOARD_DIR)/flash_map.ld
-	$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -T $(BOARD_BL_LDS) -Wl,-Map=$(BOARD_DIR)/walknet-boot.map -o $@ $(BOARD_BL_OBJ)
+	$(call msg,ARMLD,$@)
+	$(Q)$(BOARD_PREFIX)gcc $(BOARD_LDFLAGS) -T $(BOARD_BL_LDS) -Wl,-Map=$(BOARD_DIR)/walknet-boot.map -o $@ $(BOARD_BL_OBJ)
 
 $(BOARD_BL_ELF): $(BOARD_BL_LINKED) tools/app_image.py firmware/boot/image_header.h firmware/boot/flash_map.h $(VENV)/.stamp
-	$(VPY) tools/app_image.py $< --kind boot --out $(BOARD_DIR)/walknet-boot --objcopy $(BOARD_PREFIX)objcopy
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/app_image.py $< --kind boot --out $(BOARD_DIR)/walknet-boot --objcopy $(BOARD_PREFIX)objcopy
 $(BOARD_DIR)/walknet-boot.bin $(BOARD_DIR)/walknet-boot.hex: $(BOARD_BL_ELF)
 	@test -f $@
 
@@ -129,7 +136,7 @@ leg-config: $(VENV)/.stamp
 # Bootloader, application (the probe variant, state VALID: nothing confirms it after a probe
 # write) and config page of one leg through OpenOCD: program + verify each, reset, exit.
 # tools/flash_leg.sh turns "no probe answers" into one clear message (and exit 3).
-flash: board
+flash: board $(call SETUP_STAMP,flash)
 	@if [ -z "$(LEG)" ]; then echo "make flash: which leg? e.g. make flash LEG=R2 (one of $(BOARD_LEGS))"; exit 2; fi
 	$(MAKE) --no-print-directory BUILD=$(BUILD) leg-config LEG=$(LEG) CAL=$(CAL)
 	OPENOCD=$(OPENOCD) bash tools/flash_leg.sh $(PROBE) $(BOARD_DIR)/walknet-boot.hex $(BOARD_DIR)/walknet-leg-probe.hex \

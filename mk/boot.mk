@@ -24,17 +24,21 @@ BOOT_TEST_BIN  := $(patsubst tests/%.c,$(BUILD)/tests/%,$(BOOT_TEST_SRC))
 
 $(BOOT_DIR)/obj/%.o: %.c $(BOOT_HEADERS) $(BUILD)/gen/walknet_dbc.h
 	@mkdir -p $(dir $@)
-	$(CC) $(BOOT_CFLAGS) -c $< -o $@
+	$(call msg,CC,$<)
+	$(Q)$(CC) $(BOOT_CFLAGS) -c $< -o $@
 
 $(BOOT_DIR)/libwnboot.a: $(BOOT_OBJ)
-	rm -f $@ && ar rcs $@ $^
+	$(call msg,AR,$@)
+	$(Q)rm -f $@ && ar rcs $@ $^
 
 $(BOOT_DIR)/libwnboot.so: $(BOOT_OBJ)
-	$(CC) -shared -o $@ $^
+	$(call msg,LD,$@)
+	$(Q)$(CC) -shared -o $@ $^
 
-$(BUILD)/tests/boot/%: tests/boot/%.c $(BOOT_DIR)/libwnboot.a $(wildcard tests/boot/*.h tests/common/*.h) $(BOOT_HEADERS) $(DEBIAN_STAMP)
+$(BUILD)/tests/boot/%: tests/boot/%.c $(BOOT_DIR)/libwnboot.a $(wildcard tests/boot/*.h tests/common/*.h) $(BOOT_HEADERS) | $(call SETUP_STAMP,test)
 	@mkdir -p $(dir $@)
-	$(CC) $(WN_CFLAGS_COMMON) -O1 -g -D_DEFAULT_SOURCE -Ifirmware/boot -Ifirmware/port/stm32f103 -Itests/boot -Itests/common \
+	$(call msg,LD,$@)
+	$(Q)$(CC) $(WN_CFLAGS_COMMON) -O1 -g -D_DEFAULT_SOURCE -Ifirmware/boot -Ifirmware/port/stm32f103 -Itests/boot -Itests/common \
 		$< $(BOOT_DIR)/libwnboot.a -lcmocka -o $@
 
 .PHONY: boot-host test-boot boot-size
@@ -46,7 +50,7 @@ test-boot: $(BOOT_TEST_BIN) $(BOOT_DIR)/libwnboot.so
 TEST_EXTRA_TARGETS += test-boot
 
 BOOT_ARM_OBJ := $(patsubst %.c,$(BOOT_DIR)/arm/%.o,$(BOOT_CORE_SRC) $(BOOT_PORT_SRC))
-$(BOOT_DIR)/arm/%.o: %.c $(BOOT_HEADERS) | $(DEBIAN_STAMP)
+$(BOOT_DIR)/arm/%.o: %.c $(BOOT_HEADERS) | $(call SETUP_STAMP,arm)
 	@mkdir -p $(dir $@)
 	arm-none-eabi-gcc $(WN_CFLAGS_COMMON) -Ifirmware/boot -Ifirmware/port/stm32f103 -DWN_CORE_BUILD -include string.h \
 		-mthumb -mcpu=cortex-m3 -Os -ffunction-sections -fdata-sections -c $< -o $@
@@ -66,12 +70,14 @@ BOOT_FUZZ_SRC     := $(BOOT_CORE_SRC) $(BOOT_PORT_SRC)
 BOOT_FUZZ_CFLAGS  := $(WN_CFLAGS_COMMON) -Ifirmware/boot -Ifirmware/port/stm32f103 -Itests/common -g -O1 \
                      -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
-$(BOOT_FUZZ_BIN): tests/boot/fuzz_boot_rx.c tests/common/board_page.h $(BOOT_FUZZ_SRC) $(BOOT_HEADERS) | $(DEBIAN_STAMP)
+$(BOOT_FUZZ_BIN): tests/boot/fuzz_boot_rx.c tests/common/board_page.h $(BOOT_FUZZ_SRC) $(BOOT_HEADERS) | $(call SETUP_STAMP,fuzz)
 	@mkdir -p $(dir $@)
-	$(BOOT_FUZZ_CC) $(BOOT_FUZZ_CFLAGS) -fsanitize=fuzzer tests/boot/fuzz_boot_rx.c $(BOOT_FUZZ_SRC) -o $@
+	$(call msg,FUZZLD,$@)
+	$(Q)$(BOOT_FUZZ_CC) $(BOOT_FUZZ_CFLAGS) -fsanitize=fuzzer tests/boot/fuzz_boot_rx.c $(BOOT_FUZZ_SRC) -o $@
 
 $(BOOT_FUZZ_DIR)/seeds/.stamp: tests/boot/make_fuzz_seed.py $(BOOT_HEADERS) $(VENV)/.stamp
-	$(VPY) tests/boot/make_fuzz_seed.py $(dir $@)
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tests/boot/make_fuzz_seed.py $(dir $@)
 	@touch $@
 
 .PHONY: fuzz-boot test-fuzz-boot

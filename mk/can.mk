@@ -20,25 +20,29 @@ TEST_EXTRA_TARGETS += $(CAN_SOCKETCAN_BIN) $(CAN_CDEF)
 # fails if any floating point is left.
 $(CAN_CODEC_H): $(CAN_DBC) $(CAN_TOOLS)/gen_codec.py $(VENV)/.stamp
 	@mkdir -p $(CAN_GEN_DIR)
-	$(VPY) $(CAN_TOOLS)/gen_codec.py $(CAN_DBC) $(CAN_GEN_DIR)
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) $(CAN_TOOLS)/gen_codec.py $(CAN_DBC) $(CAN_GEN_DIR)
 $(CAN_CODEC_C): $(CAN_CODEC_H)
 
 $(CAN_GOLDEN_H): $(CAN_GOLDEN) $(CAN_TOOLS)/gen_golden_c.py $(CAN_CODEC_H)
 	@mkdir -p $(CAN_GEN_DIR)
-	$(VPY) $(CAN_TOOLS)/gen_golden_c.py $(CAN_GOLDEN) $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) $(CAN_TOOLS)/gen_golden_c.py $(CAN_GOLDEN) $@
 
 # cffi cdefs of the host binding, made from the real headers by the preprocessor (no hand
 # copy that can drift). The Python side makes them itself if this file is missing.
 $(CAN_CDEF): host_sim/walknet_sim/firmware.py $(wildcard firmware/include/walknet/*.h) $(VENV)/.stamp
 	@mkdir -p $(dir $@)
-	$(VPY) -c 'import sys; from walknet_sim import firmware; open(sys.argv[1], "w").write(firmware.make_cdef())' $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) -c 'import sys; from walknet_sim import firmware; open(sys.argv[1], "w").write(firmware.make_cdef())' $@
 
 # One leg node on a Linux CAN interface (vcan0, can0 ...).
 CAN_SOCKETCAN_CFLAGS := -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Werror -Wshadow -Wconversion \
                         -Wno-sign-conversion -O2 -g -Ifirmware/include -I$(BUILD)/gen
 $(CAN_SOCKETCAN_BIN): $(sort $(wildcard firmware/port/socketcan/*.c)) $(BUILD)/host/libwalknet.a $(GEN_HEADERS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CAN_SOCKETCAN_CFLAGS) $(sort $(wildcard firmware/port/socketcan/*.c)) $(BUILD)/host/libwalknet.a -o $@
+	$(call msg,LD,$@)
+	$(Q)$(CC) $(CAN_SOCKETCAN_CFLAGS) $(sort $(wildcard firmware/port/socketcan/*.c)) $(BUILD)/host/libwalknet.a -o $@
 
 .PHONY: can-protocol
 can-protocol: $(CAN_CODEC_H) $(CAN_GOLDEN_H) $(CAN_SOCKETCAN_BIN) $(CAN_CDEF)

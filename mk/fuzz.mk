@@ -25,19 +25,22 @@ FUZZ_FW_OBJ  := $(patsubst %.c,$(FUZZ_DIR)/obj/%.o,$(FUZZ_FW_SRC))
 FUZZ_MSGS_H  := $(FUZZ_DIR)/gen/fuzz_codec_msgs.h
 
 # The firmware, instrumented for coverage but without libFuzzer's main.
-$(FUZZ_DIR)/obj/%.o: %.c $(wildcard firmware/include/walknet/*.h firmware/node/*.h) $(GEN_HEADERS) | $(DEBIAN_STAMP)
+$(FUZZ_DIR)/obj/%.o: %.c $(wildcard firmware/include/walknet/*.h firmware/node/*.h) $(GEN_HEADERS) | $(call SETUP_STAMP,fuzz)
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+	$(call msg,FUZZCC,$<)
+	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
 # Every message of the generated codec, as an X-macro list (one line per *_unpack).
 $(FUZZ_MSGS_H): $(CAN_CODEC_H) mk/fuzz.mk
 	@mkdir -p $(dir $@)
-	sed -n 's/^int walknet_dbc_\([a-z0-9_]*\)_unpack($$/WN_FUZZ_MSG(\1, \U\1)/p' $< > $@.tmp
+	$(call msg,GEN,$@)
+	$(Q)sed -n 's/^int walknet_dbc_\([a-z0-9_]*\)_unpack($$/WN_FUZZ_MSG(\1, \U\1)/p' $< > $@.tmp
 	@test -s $@.tmp || { echo "no *_unpack in $<"; exit 1; }
-	mv $@.tmp $@
+	$(Q)mv $@.tmp $@
 
 $(FUZZ_BINS): $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_input.h $(FUZZ_FW_OBJ) $(FUZZ_MSGS_H)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_FW_OBJ) -o $@
+	$(call msg,FUZZLD,$@)
+	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_FW_OBJ) -o $@
 
 .PHONY: fuzz fuzz-build test-fuzz fuzz-seeds
 fuzz-build: $(FUZZ_BINS)

@@ -59,17 +59,17 @@ define LINT_RUN
 	| grep -v 'warnings generated' ; echo "lint: $< ($(2)), full output in $@.log"; exit 1; fi
 endef
 
-$(LINT_DIR)/%.tidy: %.c $(LINT_HDRS) $(LINT_CONF) $(GEN_HEADERS) | $(DEBIAN_STAMP)
+$(LINT_DIR)/%.tidy: %.c $(LINT_HDRS) $(LINT_CONF) $(GEN_HEADERS) | $(call SETUP_STAMP,lint)
 	$(call LINT_RUN,$(CLANG_TIDY) --quiet $< -- $(LINT_TIDY_CFLAGS) $(call lint_flags,$<),clang-tidy)
 
-$(LINT_DIR)/%.cppcheck: %.c $(LINT_HDRS) $(LINT_CONF) $(GEN_HEADERS) | $(DEBIAN_STAMP)
+$(LINT_DIR)/%.cppcheck: %.c $(LINT_HDRS) $(LINT_CONF) $(GEN_HEADERS) | $(call SETUP_STAMP,lint)
 	$(call LINT_RUN,$(LINT_CPPCHECK) $(filter-out --target% -mcpu% -mthumb -isystem /usr/lib/arm-none-eabi/include,$(call lint_flags,$<)) $<,cppcheck)
 
 # The generated codec: its own clang-tidy set, cppcheck's warning class only.
-$(LINT_DIR)/codec.tidy: $(CAN_CODEC_C) $(CAN_CODEC_H) firmware/lint/codec.clang-tidy | $(DEBIAN_STAMP)
+$(LINT_DIR)/codec.tidy: $(CAN_CODEC_C) $(CAN_CODEC_H) firmware/lint/codec.clang-tidy | $(call SETUP_STAMP,lint)
 	$(call LINT_RUN,$(CLANG_TIDY) --quiet --config-file=firmware/lint/codec.clang-tidy $< -- -std=c99 -I$(BUILD)/gen,clang-tidy codec)
 LINT_CPPCHECK_CODEC := $(CPPCHECK) --std=c99 --enable=warning,portability --error-exitcode=1 --quiet
-$(LINT_DIR)/codec.cppcheck: $(CAN_CODEC_C) $(CAN_CODEC_H) | $(DEBIAN_STAMP)
+$(LINT_DIR)/codec.cppcheck: $(CAN_CODEC_C) $(CAN_CODEC_H) | $(call SETUP_STAMP,lint)
 	$(call LINT_RUN,$(LINT_CPPCHECK_CODEC) -I$(BUILD)/gen $<,cppcheck codec)
 
 .PHONY: lint lint-canary
@@ -80,7 +80,7 @@ lint: $(LINT_STAMPS) lint-canary
 
 # Both tools must find the defects of the canary with the firmware's configuration: a
 # configuration that checks nothing (a typo in Checks, a lost file) fails here.
-lint-canary: tests/lint/canary.c $(LINT_CONF) | $(DEBIAN_STAMP)
+lint-canary: tests/lint/canary.c $(LINT_CONF) | $(call SETUP_STAMP,lint)
 	@if $(CLANG_TIDY) --quiet --config-file=firmware/.clang-tidy $< -- $(LINT_TIDY_CFLAGS) >/dev/null 2>&1; then \
 	  echo "lint-canary: clang-tidy did NOT reject $<"; exit 1; fi
 	@if $(LINT_CPPCHECK) $< >/dev/null 2>&1; then echo "lint-canary: cppcheck did NOT reject $<"; exit 1; fi

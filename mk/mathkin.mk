@@ -4,6 +4,7 @@ KIN_VECTORS := $(BUILD)/gen/vectors/kinematics_vectors.h
 
 $(KIN_VECTORS): tools/vectors/kinematics.py host_sim/walknet_sim/reference/kinematics.py $(VENV)/.stamp
 	@mkdir -p $(dir $@)
-	$(VPY) tools/vectors/kinematics.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/vectors/kinematics.py $@
 
 GEN_HEADERS += $(KIN_VECTORS)

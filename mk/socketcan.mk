@@ -10,7 +10,7 @@ SOCKETCAN_VM  := tools/socketcan_vm
 
 .PHONY: test-socketcan
 TEST_EXTRA_TARGETS += test-socketcan
-test-socketcan: setup host boot-host $(CAN_SOCKETCAN_BIN) $(CAN_CDEF)
+test-socketcan: $(call SETUP_STAMP,vm) setup host boot-host $(CAN_SOCKETCAN_BIN) $(CAN_CDEF)
 	@t0=$$(date +%s); \
 	bash $(SOCKETCAN_VM)/run_vm.sh $(SOCKETCAN_DIR) $(CURDIR) $(abspath $(BUILD)) && \
 	SOCKETCAN_RESULTS=$(abspath $(SOCKETCAN_DIR))/vm WALKNET_BUILD=$(abspath $(BUILD)) PYTHONPATH=$(CURDIR)/host_sim \

@@ -9,11 +9,13 @@ STATENET_VEC_DIR := $(BUILD)/gen/vectors
 
 $(STATENET_VEC_DIR)/state_net_vectors.h: tools/vectors/state_net.py host_sim/walknet_sim/reference/state_net.py
 	@mkdir -p $(dir $@)
-	$(PYTHON) tools/vectors/state_net.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(PYTHON) tools/vectors/state_net.py $@
 
 $(STATENET_VEC_DIR)/filters_vectors.h: tools/vectors/filters.py host_sim/walknet_sim/reference/filters.py
 	@mkdir -p $(dir $@)
-	$(PYTHON) tools/vectors/filters.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(PYTHON) tools/vectors/filters.py $@
 
 # Extra prerequisites of the pattern rule $(BUILD)/tests/%: in the Makefile.
 $(BUILD)/tests/firmware/test_state_net: $(STATENET_VEC_DIR)/state_net_vectors.h

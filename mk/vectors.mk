@@ -12,11 +12,13 @@ MOVE_VEC   := $(BUILD)/gen/vectors/movement_vectors.h
 
 $(COORD_VEC): tools/vectors/coordination.py $(VEC_REF_PY) $(VENV)/.stamp
 	@mkdir -p $(dir $@)
-	$(VPY) tools/vectors/coordination.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/vectors/coordination.py $@
 
 $(MOVE_VEC): tools/vectors/movement.py $(VEC_REF_PY) $(VENV)/.stamp
 	@mkdir -p $(dir $@)
-	$(VPY) tools/vectors/movement.py $@
+	$(call msg,GEN,$@)
+	$(Q)$(VPY) tools/vectors/movement.py $@
 
 GEN_HEADERS += $(COORD_VEC) $(MOVE_VEC)
 
