@@ -157,3 +157,18 @@ test: setup $(call SETUP_STAMP,all)
 
 clean:
 	rm -rf $(BUILD) out
+
+# The wheel of host_sim: its setup.py compiles the firmware's host libraries into the package
+# (with the DBC and the headers), from the sources and flags that wheel-vars prints, so that
+# the lists live here only. `pip install ./host_sim` does the same in any venv.
+.PHONY: wheel wheel-vars
+wheel: setup
+	$(call msg,WHEEL,$(BUILD)/dist/)
+	$(Q)$(VPY) -m pip wheel --quiet --no-deps --no-build-isolation -w $(BUILD)/dist ./host_sim
+	@ls $(BUILD)/dist/walknet_sim-*.whl
+wheel-vars:
+	@echo 'HOST_SRC=$(CORE_SRC) $(HOST_EXTRA_SRC)'
+	@echo 'HOST_CFLAGS=$(HOST_CFLAGS)'
+	@echo 'BOOT_SRC=$(BOOT_SRC)'
+	@echo 'BOOT_CFLAGS=$(BOOT_CFLAGS)'
+

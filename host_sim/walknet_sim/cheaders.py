@@ -5,9 +5,14 @@ tools).
 The C preprocessor runs on the real headers, with the C library's headers replaced by empty
 files (cffi knows the fixed-width types itself) and an optional define with which a header
 hides what cffi cannot parse (WN_BOOT_CFFI, WN_BOARD_CONFIG_CFFI: size checks, includes);
-line markers and blank lines are dropped."""
+line markers and blank lines are dropped.
+
+An installed wheel carries the results (paths.CDEFS, one file per call, made by
+host_sim/setup.py with WALKNET_CDEF_RECORD=dir), so that it needs no C compiler; a checkout
+always runs the preprocessor on its headers."""
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import tempfile
@@ -22,6 +27,20 @@ def preprocess(headers: Iterable[str], include_dirs: Iterable[Path], defines: It
     """The declarations of `headers` (found in include_dirs), as the preprocessor sees them
     with each of `defines` (-D) set; with macros=True instead the #define lines it ends with
     (-dM: for string constants, which cffi cannot read from a header)."""
+    headers, defines = tuple(headers), tuple(defines)
+    key = hashlib.sha1(repr((headers, defines, macros)).encode()).hexdigest()[:16] + ".h"
+    from . import paths
+    if paths.CDEFS is not None and (paths.CDEFS / key).is_file():
+        return (paths.CDEFS / key).read_text()
+    out = _run_cc(headers, include_dirs, defines, cc, macros)
+    record = os.environ.get("WALKNET_CDEF_RECORD")
+    if record:
+        Path(record).mkdir(parents=True, exist_ok=True)
+        (Path(record) / key).write_text(out)
+    return out
+
+
+def _run_cc(headers, include_dirs, defines, cc, macros) -> str:
     cc = cc or os.environ.get("CC", "cc")
     with tempfile.TemporaryDirectory() as tmp:
         fake = Path(tmp)

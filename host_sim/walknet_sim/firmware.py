@@ -59,6 +59,8 @@ def make_cdef(cc: Optional[str] = None) -> str:
 
 
 def _cdef_text() -> str:
+    if not paths.IN_CHECKOUT:  # an installed wheel: the cdefs it was built with (cheaders)
+        return make_cdef()
     newest = max(p.stat().st_mtime for p in [*paths.FIRMWARE_INCLUDE.glob("walknet/*.h"),
                                              HOST_PORT_INCLUDE / "host_api.h"])
     if CDEF_CACHE.exists() and CDEF_CACHE.stat().st_mtime >= newest:
@@ -109,7 +111,9 @@ class Firmware:
         self.ffi.cdef(_cdef_text())
         path = Path(lib_path or os.environ.get("WALKNET_HOST_LIB") or paths.HOST_LIB)
         if not path.exists():
-            raise FileNotFoundError(f"{path} missing: run `make host` (BUILD={paths.BUILD})")
+            raise FileNotFoundError(f"{path} missing: run `make host` (BUILD={paths.BUILD})" if paths.IN_CHECKOUT
+                                    else f"{path} missing: this walknet-sim was installed without its library "
+                                         f"(build it from a checkout: pip install ./host_sim)")
         self.lib = self.ffi.dlopen(str(path))
         self.check_layout()
         self.out_fields = out_layout(self.ffi)      # name -> slice of the output words

@@ -9,15 +9,12 @@ a servo pulse width becomes the angle that servo turns to.
 """
 from __future__ import annotations
 
-import os
-import subprocess
-import tempfile
 from functools import lru_cache
 from pathlib import Path
 
 from cffi import FFI
 
-from .. import paths
+from .. import cheaders, paths
 
 PORT_DIR = paths.ROOT / "firmware" / "port" / "stm32f103"
 Q16, Q28 = 65536.0, float(1 << 28)
@@ -27,16 +24,8 @@ Q16, Q28 = 65536.0, float(1 << 28)
 def board_ffi() -> tuple[FFI, object]:
     """cffi of board_config.h + calib.h; lib = the host library (which D1's mk/board.mk
     builds with calib.c), for the host run with the board's quantisation."""
-    cc = os.environ.get("CC", "cc")
-    with tempfile.TemporaryDirectory() as tmp:
-        fake = Path(tmp)
-        for h in ("stdint.h", "stddef.h", "stdbool.h"):
-            (fake / h).write_text("")
-        src = fake / "all.c"
-        src.write_text('#include "board_config.h"\n#include "calib.h"\n')
-        out = subprocess.run([cc, "-E", "-P", "-nostdinc", "-DWN_BOARD_CONFIG_CFFI", "-I", str(fake),
-                              "-I", str(paths.FIRMWARE_INCLUDE), "-I", str(PORT_DIR), str(src)],
-                             check=True, capture_output=True, text=True).stdout
+    out = cheaders.preprocess(("board_config.h", "calib.h"), (paths.FIRMWARE_INCLUDE, PORT_DIR),
+                              ("WN_BOARD_CONFIG_CFFI",))
     ffi = FFI()
     ffi.cdef("\n".join(ln for ln in out.splitlines() if ln.strip() and not ln.lstrip().startswith("#")))
     lib = ffi.dlopen(str(paths.HOST_LIB)) if Path(paths.HOST_LIB).exists() else None
