@@ -32,12 +32,14 @@ def open_bus(interface: str = DEFAULT_INTERFACE, channel: str = DEFAULT_CHANNEL,
     "walknet-sim" is one of them). virtual: unbounded queue (a bounded one blocks the
     *sender*) and the sender's timestamp (simulation time) kept. lockstep=True (what
     LegNetwork asks for): on a kernel interface (socketcan) the Bus is wrapped so that a
-    node's drain waits for the frames the others sent (kernelbus.py, docs/socketcan.md)."""
+    node's drain waits for the frames the others sent (kernelbus.py, docs/socketcan.md).
+    On udp_multicast, whose sockets get their own frames back, those echoes are dropped
+    (kernelbus.OwnEchoFilter): no leg takes its own frame for a rogue's."""
     lockstep = kwargs.pop("lockstep", False)
     if interface == "virtual":
         kwargs.setdefault("preserve_timestamps", True)
         kwargs.setdefault("receive_own_messages", False)
-    bus = can.Bus(interface=interface, channel=channel, **kwargs)
+    bus = kernelbus.without_own_echo(can.Bus(interface=interface, channel=channel, **kwargs), interface)
     return kernelbus.wrap(bus, interface, channel) if lockstep else bus
 
 

@@ -14,10 +14,19 @@ frame costs one timeout, not one per tick); the simulator reports the sum in sum
 The ledger counts frames, it does not match them: the simulator must be the only sender on the
 channel (a foreign frame would be taken for one of ours). Listening processes (candump,
 walknet-sim sniff) are fine.
+
+python-can's `udp_multicast` (a bus across processes without root, for the live view of
+docs/simulator.md) hands every socket its own frames back (IP multicast loopback; its
+receive_own_messages=False does not prevent it), where SocketCAN and the in-process buses do
+not. A leg that got its own frames would count each one as an id conflict (DIAGNOSTICS
+DROP_OWN_ID, the signature of a rogue node). OwnEchoFilter (without_own_echo) drops them: every
+bus opened by bus.open_bus, the flash rigs and walknet-flash on such an interface remembers what
+it sent and drops the first frame that comes back equal to it.
 """
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 from typing import Any, Optional
@@ -28,6 +37,69 @@ DEFAULT_WAIT_S = 0.5
 """Bound of the wait for the frames of the previous tick, s (a vcan0 frame takes well under 1 ms)."""
 IN_PROCESS = ("walknet-sim", "virtual")
 """Interfaces that deliver a send before it returns: no ledger needed."""
+ECHOES_OWN = ("udp_multicast",)
+"""Interfaces whose buses receive their own frames: OwnEchoFilter drops them."""
+ECHO_HORIZON_S = 2.0
+"""A sent frame whose echo has not come back within this is forgotten (UDP may lose it)."""
+
+
+class OwnEchoFilter(can.BusABC):
+    """A python-can Bus around another that drops the echoes of its own sends: each send is
+    remembered (id, extended, data) and the first received frame equal to a remembered one
+    is taken for its echo and dropped (`echoes` counts them). On a bus where every node has
+    its own ids (the legs, the body, a tester's request ids) nobody else sends such a frame."""
+
+    def __init__(self, bus: can.BusABC, horizon_s: float = ECHO_HORIZON_S):
+        self.bus = bus
+        self.horizon_s = horizon_s
+        self.echoes = 0
+        self._own: collections.deque = collections.deque()
+        self._own_lock = threading.Lock()
+        self.channel_info = f"{getattr(bus, 'channel_info', bus)} without own echoes"
+        super().__init__(channel=getattr(bus, "channel", None))
+
+    @staticmethod
+    def _key(msg: can.Message) -> tuple:
+        return msg.arbitration_id, bool(msg.is_extended_id), bytes(msg.data[:msg.dlc])
+
+    def send(self, msg: can.Message, timeout: Optional[float] = None) -> None:
+        with self._own_lock:
+            self._own.append((time.monotonic(), self._key(msg)))
+        self.bus.send(msg, timeout)
+
+    def _is_echo(self, msg: can.Message) -> bool:
+        key = self._key(msg)
+        with self._own_lock:
+            limit = time.monotonic() - self.horizon_s
+            while self._own and self._own[0][0] < limit:
+                self._own.popleft()
+            for i, (_, k) in enumerate(self._own):
+                if k == key:
+                    del self._own[i]
+                    self.echoes += 1
+                    return True
+        return False
+
+    def _recv_internal(self, timeout: Optional[float]):
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            msg = self.bus.recv(left)
+            if msg is None:
+                return None, False
+            if not self._is_echo(msg):
+                return msg, False
+            if deadline is not None and time.monotonic() >= deadline:
+                return None, False
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self.bus.shutdown()
+
+
+def without_own_echo(bus: can.BusABC, interface: str) -> can.BusABC:
+    """The Bus itself, or an OwnEchoFilter around it on an interface that echoes (ECHOES_OWN)."""
+    return OwnEchoFilter(bus) if interface in ECHOES_OWN else bus
 
 
 class Ledger:

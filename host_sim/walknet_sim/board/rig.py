@@ -38,6 +38,7 @@ from typing import Iterable, Optional
 import can
 
 from ..firmware import LEGS, Firmware
+from ..kernelbus import without_own_echo
 from .bxcan import Frame
 from .canwire import Wire
 from .network import BoardLeg
@@ -67,7 +68,7 @@ class BoardRig:
         q16 = [int(round(q * 65536)) for q in STANDING_Q_RAD]
         for nb in self.legs.values():
             nb.set_inputs(q16, True)
-        self.bus = can.Bus(interface=interface, channel=self.channel, **bus_kwargs)
+        self.bus = without_own_echo(can.Bus(interface=interface, channel=self.channel, **bus_kwargs), interface)
         self.keep_frames = keep_frames
         self.frames: list[WireFrame] = []
         self.ms = 0

@@ -2,6 +2,12 @@
 
     walknet-flash info  --legs all [--interface socketcan --channel can0 --bitrate 500000]
     walknet-flash write build/stm32f103/walknet-leg.bin --legs all|L1,R2 [...]
+    walknet-flash rig [--board] [--interface udp_multicast --channel 239.74.163.2]
+
+`rig` starts six legs to try the other two on, without hardware and without root: the host
+builds of the C bootloader (or with --board the emulated STM32F103 boards running the images of
+`make board leg-config`) on a bus that other processes can join (python-can udp_multicast by
+default), until Ctrl-C; `info` and `write` from another shell then find and update them.
 
 `write` checks the image file before it talks to any leg, commands the robot to stand
 (BODY_COMMAND WALK=0 at its cycle time, for the whole update), then updates the legs one after
@@ -14,11 +20,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import Optional
 
 import can
 
-from .. import protocol
+from .. import package_version, protocol
 from .client import RESTART_WAIT_S, TESTER_MARGIN_S, UPDATE_ATTEMPTS, Bus, FlashError, LegClient, \
     StandCommander, leg_name, session_lost, version_str
 from .contract import constants, image_status_name
@@ -42,6 +49,7 @@ def _parse_legs(text: str) -> list[str]:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="walknet-flash", description=__doc__.splitlines()[0])
+    ap.add_argument("--version", action="version", version=f"walknet-flash {package_version()}")
     sub = ap.add_subparsers(dest="cmd", required=True)
 
     def bus_args(p):
@@ -66,7 +74,74 @@ def _parser() -> argparse.ArgumentParser:
                     help="attempts per leg: a leg that loses its session half-way (its 5 s S3 timer "
                          "ran out, it was reset or powered again) is updated again from the start; "
                          "1 = report it failed at once (default: %(default)s)")
+    pr = sub.add_parser("rig", help="six legs without hardware on a bus other processes can join, until Ctrl-C")
+    pr.add_argument("--interface", default=RIG_INTERFACE, help="python-can interface (default: %(default)s)")
+    pr.add_argument("--channel", default=RIG_CHANNEL, help="python-can channel (default: %(default)s)")
+    pr.add_argument("--board", action="store_true",
+                    help="six emulated STM32F103 boards running the images of `make board leg-config` "
+                         "(the ARM code) instead of the host builds of the bootloader")
+    pr.add_argument("--dir", type=Path, help="where the legs' flash files and a sample image go "
+                                            "(default: a temporary directory, removed at the end)")
+    pr.add_argument("--duration", type=float, default=0.0, help="stop after S s (default: 0 = until Ctrl-C)")
     return ap
+
+
+RIG_INTERFACE = "udp_multicast"
+RIG_CHANNEL = "239.74.163.2"  # python-can's IPv4 default group of udp_multicast
+SAMPLE_VERSION = 0x010100
+
+
+def cmd_rig(a) -> int:
+    """Six legs on the bus until Ctrl-C (or --duration): what to try is printed first."""
+    import tempfile
+
+    from .contract import constants as _c
+    from .image import synthetic
+
+    c = _c()
+    with tempfile.TemporaryDirectory(prefix="walknet-flash-rig-") as tmp:
+        work = Path(a.dir or tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        bus_args = f"--interface {a.interface} --channel {a.channel}"
+        if a.board:
+            from ..board import network
+            from ..board.rig import BoardRig
+
+            rig = BoardRig(interface=a.interface, channel=a.channel, keep_frames=False)
+            what = f"six emulated STM32F103 leg boards running {network.board_dir()}'s images"
+            sample = network.board_dir() / "walknet-leg.bin"
+            margin = " --timeout-margin 1"  # the emulation may run slower than real boards
+            info_extra = " --timeout 2"
+        else:
+            from .hostrig import HostRig
+
+            # As a board leaves `make flash`: the board's hardware id, a valid application 1.0.0,
+            # so that the board's own walknet-leg.bin (make board) is accepted too.
+            hw = c.WN_HW_ID_STM32F103_LEG
+            initial = synthetic(4096, 0x010000, hw, seed=7, state=c.WN_IMAGE_STATE_VALID)
+            rig = HostRig(work, image=initial, hw_id=hw, interface=a.interface, channel=a.channel, record=False)
+            what = "six host legs (the C bootloader of firmware/boot with an application stand-in)"
+            sample = work / "sample-leg-1.1.0.bin"
+            sample.write_bytes(synthetic(4096, SAMPLE_VERSION, hw, seed=11))
+            margin = info_extra = ""
+        with rig:
+            print(f"walknet-flash rig: {what} on {bus_args}", flush=True)
+            print("From another shell:\n"
+                  f"  walknet-flash info {bus_args}{info_extra}\n"
+                  f"  walknet-flash write {sample} --legs all {bus_args}{margin}\n"
+                  f"  walknet-sim sniff {bus_args}     (every frame, decoded with the DBC)\n"
+                  + ("Ctrl-C stops the rig." if not a.duration else f"The rig stops after {a.duration:g} s."),
+                  flush=True)
+            end = time.monotonic() + a.duration if a.duration else None
+            try:
+                while end is None or time.monotonic() < end:
+                    time.sleep(0.1)
+                    if getattr(rig, "error", None) is not None:
+                        break
+            except KeyboardInterrupt:
+                pass
+        print("walknet-flash rig: stopped", flush=True)
+    return 0
 
 
 def _attempts(text: str) -> int:
@@ -197,11 +272,16 @@ def main(argv: Optional[list[str]] = None) -> int:
     except SystemExit as e:  # argparse: 2 on a usage error, 0 for --help
         return int(e.code or 0)
     try:
-        return cmd_info(a) if a.cmd == "info" else cmd_write(a)
+        return {"info": cmd_info, "write": cmd_write, "rig": cmd_rig}[a.cmd](a)
     except KeyboardInterrupt:
+        if a.cmd == "rig":
+            return 0
         print("walknet-flash: interrupted; a leg being written stays in its bootloader (run write again)",
               file=sys.stderr)
         return 1
+    except FileNotFoundError as e:  # rig --board without the images
+        print(f"walknet-flash: {e}", file=sys.stderr)
+        return 2
     except (OSError, can.CanError) as e:
         print(f"walknet-flash: cannot use --interface {a.interface} --channel {a.channel}: {e}", file=sys.stderr)
         return 2

@@ -35,7 +35,7 @@ from udsoncan.connections import PythonIsoTpConnection
 from udsoncan.exceptions import NegativeResponseException, TimeoutException, UnexpectedResponseException, \
     InvalidResponseException
 
-from .. import protocol
+from .. import kernelbus, protocol
 from .contract import constants, image_status_name, nrc_name, sa_key
 from .image import Image
 
@@ -146,7 +146,7 @@ class Bus:
         kw = {}
         if bitrate and interface != "virtual":
             kw["bitrate"] = bitrate
-        self.bus = bus or can.Bus(interface=interface, channel=channel, **kw)
+        self.bus = bus or kernelbus.without_own_echo(can.Bus(interface=interface, channel=channel, **kw), interface)
         self._owns = bus is None
         self.notifier = can.Notifier(self.bus, [], timeout=0.01)
 

@@ -27,7 +27,7 @@ from typing import Callable, Optional
 
 import can
 
-from .. import protocol
+from .. import kernelbus, protocol
 from ..paths import ROOT
 from .contract import constants
 from .image import seal, synthetic
@@ -130,7 +130,8 @@ class HostRig:
         return int((time.monotonic() - self.t0) * 1000)
 
     def start(self) -> "HostRig":
-        self.bus = can.Bus(interface=self.interface, channel=self.channel, receive_own_messages=False)
+        self.bus = kernelbus.without_own_echo(
+            can.Bus(interface=self.interface, channel=self.channel, receive_own_messages=False), self.interface)
         self.t0 = time.monotonic()
         with self.lock:
             for leg in self.legs.values():
