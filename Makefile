@@ -56,6 +56,7 @@ help:
 	@echo "  make boot-host             the host bootloader $(BUILD)/boot/libwnboot.{a,so}"
 	@echo "  make can-protocol          the codec generated from the DBC, the SocketCAN leg node, the cffi cdefs"
 	@echo "  make wheel                 the walknet-sim wheel (with the C library) into $(BUILD)/dist/"
+	@echo "  make wheel-vars            the host libraries' sources and flags, as host_sim/setup.py compiles them"
 	@echo "  make demo                  six agents on an ideal kinematic plant, printed step by step"
 	@echo "  make clean                 remove $(BUILD)/ and out/"
 	@echo ""
