@@ -18,6 +18,7 @@ Exit codes: 0 every leg done, 1 some leg failed (or, for info, some leg asked fo
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -124,24 +125,36 @@ def cmd_rig(a) -> int:
             sample = work / "sample-leg-1.1.0.bin"
             sample.write_bytes(synthetic(4096, SAMPLE_VERSION, hw, seed=11))
             margin = info_extra = ""
-        with rig:
-            print(f"walknet-flash rig: {what} on {bus_args}", flush=True)
-            print("From another shell:\n"
-                  f"  walknet-flash info {bus_args}{info_extra}\n"
-                  f"  walknet-flash write {sample} --legs all {bus_args}{margin}\n"
-                  f"  walknet-sim sniff {bus_args}     (every frame, decoded with the DBC)\n"
-                  + ("Ctrl-C stops the rig." if not a.duration else f"The rig stops after {a.duration:g} s."),
-                  flush=True)
-            end = time.monotonic() + a.duration if a.duration else None
-            try:
-                while end is None or time.monotonic() < end:
-                    time.sleep(0.1)
-                    if getattr(rig, "error", None) is not None:
-                        break
-            except KeyboardInterrupt:
-                pass
+
+        def _term(*_):  # kill (SIGTERM) stops the rig as Ctrl-C does: flash files removed
+            raise KeyboardInterrupt
+        signal.signal(signal.SIGTERM, _term)
+        try:
+            _serve(rig, what, bus_args, info_extra, sample, margin, a.duration)
+        except RuntimeError as e:  # the rig's pump failed (HostRig.stop says why)
+            print(f"walknet-flash rig: {e}", file=sys.stderr)
+            return 1
         print("walknet-flash rig: stopped", flush=True)
     return 0
+
+
+def _serve(rig, what: str, bus_args: str, info_extra: str, sample, margin: str, duration: float) -> None:
+    with rig:
+        print(f"walknet-flash rig: {what} on {bus_args}", flush=True)
+        print("From another shell:\n"
+              f"  walknet-flash info {bus_args}{info_extra}\n"
+              f"  walknet-flash write {sample} --legs all {bus_args}{margin}\n"
+              f"  walknet-sim sniff {bus_args}     (every frame, decoded with the DBC)\n"
+              + ("Ctrl-C stops the rig." if not duration else f"The rig stops after {duration:g} s."),
+              flush=True)
+        end = time.monotonic() + duration if duration else None
+        try:
+            while end is None or time.monotonic() < end:
+                time.sleep(0.1)
+                if getattr(rig, "error", None) is not None:
+                    break
+        except KeyboardInterrupt:
+            pass
 
 
 def _attempts(text: str) -> int:
