@@ -13,3 +13,18 @@ def package_version() -> str:
         return version("walknet-sim")
     except PackageNotFoundError:
         return __version__
+
+
+def add_version_flag(parser) -> None:
+    """--version on an argparse parser: "<prog> <package_version()>" on stdout, exit 0. The
+    metadata is read only when the flag is given (it costs a scan of sys.path)."""
+    import argparse
+    import sys
+
+    class _Version(argparse.Action):
+        def __call__(self, p, namespace, values, option_string=None):
+            print(f"{p.prog} {package_version()}", file=sys.stdout)
+            p.exit()
+
+    parser.add_argument("--version", action=_Version, nargs=0, default=argparse.SUPPRESS,
+                        help="print the version (from the installed package's metadata) and exit")

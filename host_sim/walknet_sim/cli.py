@@ -17,13 +17,13 @@ import json
 import sys
 from pathlib import Path
 
-from . import package_version
+from . import add_version_flag
 from . import scenario as scenario_mod
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="walknet-sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--version", action="version", version=f"walknet-sim {package_version()}")
+    add_version_flag(p)
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="simulate a walk and write a run directory")

@@ -26,7 +26,7 @@ from typing import Optional
 
 import can
 
-from .. import package_version, protocol
+from .. import add_version_flag, protocol
 from .client import RESTART_WAIT_S, TESTER_MARGIN_S, UPDATE_ATTEMPTS, Bus, FlashError, LegClient, \
     StandCommander, leg_name, session_lost, version_str
 from .contract import constants, image_status_name
@@ -50,7 +50,7 @@ def _parse_legs(text: str) -> list[str]:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="walknet-flash", description=__doc__.splitlines()[0])
-    ap.add_argument("--version", action="version", version=f"walknet-flash {package_version()}")
+    add_version_flag(ap)
     sub = ap.add_subparsers(dest="cmd", required=True)
 
     def bus_args(p):
