@@ -62,7 +62,7 @@ help:
 	@echo ""
 	@echo "Tests (all part of make test)"
 	@echo "  make test-c                cmocka tests of the firmware and the protocol"
-	@echo "  make test-boot             cmocka tests of the bootloader + a short fuzz run"
+	@echo "  make test-boot             cmocka tests of the bootloader (firmware/boot)"
 	@echo "  make test-ubsan            test-c and test-boot again under UBSan ($(BUILD)/ubsan)"
 	@echo "  make test-arm              arm-nofloat + arm-qemu"
 	@echo "  make arm-nofloat           no float, no heap in the linked Cortex-M images (and the canary is rejected)"
