@@ -29,7 +29,7 @@ import time
 import traceback
 from pathlib import Path
 
-from . import errors
+from . import add_version_flag, errors
 from . import scenario as scenario_mod
 
 EXIT_INPUT = 2
@@ -56,6 +56,7 @@ EPILOG = {
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="walknet-sim", description=__doc__.split("\n\n")[0])
+    add_version_flag(p)
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="simulate a walk and write a run directory", epilog=EPILOG["run"])
