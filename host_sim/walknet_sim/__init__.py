@@ -1,6 +1,6 @@
 """Walknet host simulator: six unmodified firmware leg agents on a simulated CAN bus."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0.dev0"
 """The one place of the version: pyproject.toml reads it (dynamic), the commands' --version
 report the installed package's metadata (package_version), CHANGELOG.md has a section for it."""
 
