@@ -125,19 +125,22 @@ def attach_arbiter(channel: str, arbiter: "Arbiter") -> None:
 
 
 class _Pending:
-    """A frame in its sender's transmit mailboxes."""
+    """A frame in its sender's transmit mailboxes; queued: when it entered them (the tick on
+    the lockstep bus, the microsecond on the bus in time)."""
 
-    __slots__ = ("can_id", "seq", "sender", "msg", "tick", "bits")
+    __slots__ = ("can_id", "seq", "sender", "msg", "queued", "bits")
 
-    def __init__(self, can_id: int, seq: int, sender: str, msg: Message, tick: int, bits: int):
-        self.can_id, self.seq, self.sender, self.msg, self.tick, self.bits = can_id, seq, sender, msg, tick, bits
+    def __init__(self, can_id: int, seq: int, sender: str, msg: Message, queued: int, bits: int):
+        self.can_id, self.seq, self.sender, self.msg, self.queued, self.bits = can_id, seq, sender, msg, queued, bits
 
     def __lt__(self, other: "_Pending") -> bool:  # arbitration: lower id first, then send order
         return (self.can_id, self.seq) < (other.can_id, other.seq)
 
 
-class Arbiter:
-    """Arbitration and a bit budget per control tick on one channel (module docstring)."""
+class MailboxArbiter:
+    """What the lockstep bus (Arbiter) and the bus in time (timing.TimedArbiter) share: the
+    names of the nodes, every sender's transmit mailboxes (a sender's newer frame with the id
+    of one that has waited replaces it), the hooks of faults.FaultInjector, the stats."""
 
     def __init__(self, channel: str, period_ms: int, bitrate: int = BITRATE, hooks: Any = None):
         self.channel = str(channel)
@@ -149,12 +152,19 @@ class Arbiter:
         self.pending: list[_Pending] = []
         self.seq = 0
         self.now_ms = 0
-        self.tick = 0  # ticks ended so far: a frame queued with a smaller number has waited
         # what the bus did: frames and bits that went out, frames that waited a tick or more,
         # frames superseded in their mailbox, error frames, the busiest tick
         self.stats = {"frames": 0, "bits": 0, "waited": 0, "superseded": 0, "error_frames": 0,
                       "max_tick_load": 0.0, "saturated_ticks": 0}
         self.superseded_by: dict[str, int] = collections.Counter()
+
+    def _queued_now(self) -> int:
+        """When a frame queued now entered its mailbox (what tells a waiting frame)."""
+        raise NotImplementedError
+
+    def _send_ms(self, msg: Message) -> int:
+        """The ms at which a frame is sent, for the hooks' time windows."""
+        raise NotImplementedError
 
     def name(self, bus: SimBus, name: str) -> None:
         self.names[id(bus)] = name
@@ -171,24 +181,21 @@ class Arbiter:
         sender = self.name_of(bus)
         self.seq += 1
         hooks = self.hooks
-        # the time of the sending tick: the sender's stamp (simulation time; the arbiter's own
-        # clock only moves at end_tick)
-        now_ms = int(round(msg.timestamp * 1000.0)) if msg.timestamp else self.now_ms
-        if hooks is not None and not hooks.on_send(sender, msg, self.seq, now_ms):
+        if hooks is not None and not hooks.on_send(sender, msg, self.seq, self._send_ms(msg)):
             return  # dropped at the sender (dead transceiver, bus-off) or held (delay)
         self.enqueue(sender, msg, self.seq)
 
     def enqueue(self, sender: str, msg: Message, seq: int) -> None:
         """Into the sender's mailboxes (also the way delayed frames come back)."""
-        tick = self.tick
+        now = self._queued_now()
         can_id = msg.arbitration_id
         for i, p in enumerate(self.pending):  # a few frames: a scan is cheaper than an index
-            if p.sender == sender and p.can_id == can_id and p.tick < tick:
+            if p.sender == sender and p.can_id == can_id and p.queued < now:
                 del self.pending[i]  # the newer state replaces the one that waited
                 self.stats["superseded"] += 1
                 self.superseded_by[sender] += 1
                 break
-        self.pending.append(_Pending(can_id, seq, sender, msg, tick,
+        self.pending.append(_Pending(can_id, seq, sender, msg, now,
                                      protocol.frame_bits(msg.dlc, extended=msg.is_extended_id)))
 
     def flush_sender(self, sender: str) -> int:
@@ -197,6 +204,22 @@ class Arbiter:
         n = len(self.pending) - len(kept)
         self.pending = kept
         return n
+
+
+class Arbiter(MailboxArbiter):
+    """Arbitration and a bit budget per control tick on one channel (module docstring)."""
+
+    def __init__(self, channel: str, period_ms: int, bitrate: int = BITRATE, hooks: Any = None):
+        super().__init__(channel, period_ms, bitrate, hooks)
+        self.tick = 0  # ticks ended so far: a frame queued with a smaller number has waited
+
+    def _queued_now(self) -> int:
+        return self.tick
+
+    def _send_ms(self, msg: Message) -> int:
+        # the time of the sending tick: the sender's stamp (simulation time; the arbiter's own
+        # clock only moves at end_tick)
+        return int(round(msg.timestamp * 1000.0)) if msg.timestamp else self.now_ms
 
     def end_tick(self, now_ms: int) -> None:
         hooks = self.hooks

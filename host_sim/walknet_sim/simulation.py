@@ -104,6 +104,45 @@ def _terrain_json(terrain: Terrain, x_lo: float, x_hi: float) -> dict:
                        for i, leg in enumerate(LEGS)}}
 
 
+class _TraceRows:
+    """trace.csv's rows of one run: filled a sample at a time, written in blocks of
+    TRACE_FLUSH_TICKS (so a crashed run keeps its trace) and kept in memory for the summary."""
+
+    def __init__(self, trace: recorder.TraceWriter, out_fields: dict):
+        self.trace = trace
+        self.rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
+        self.rows[:, :, 1] = np.arange(6)  # the leg column: an index into LEGS
+        self.n = 0
+        self.blocks: list[np.ndarray] = []
+        # trace columns from the seam's named fields (swing, contact; foot x, z, PEP, AEP)
+        self.o_flags = [out_fields[n].start for n in ("swing", "ground_contact")]
+        self.o_lengths = [out_fields[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
+
+    def add(self, t: float, out: np.ndarray, pose, q: np.ndarray, tq: np.ndarray) -> None:
+        """One sample: out the six output records (wn_host_out_t words), pose the body's,
+        q the joint angles read, tq the targets the servos got."""
+        r = self.rows[self.n]
+        r[:, 0] = t
+        r[:, 2:4] = out[:, self.o_flags]
+        r[:, 4:8] = out[:, self.o_lengths] / 65536.0
+        r[:, 8:11] = pose
+        r[:, 11:14] = q
+        r[:, 14:17] = tq
+        self.n += 1
+        if self.n == TRACE_FLUSH_TICKS:
+            self.flush()
+
+    def flush(self) -> None:
+        n = self.n
+        if n:
+            self.trace.write_block(self.rows[:n].reshape(n * 6, self.rows.shape[2]))
+        self.blocks.append(self.rows[:n].copy())
+        self.n = 0
+
+    def all(self) -> np.ndarray:
+        return np.concatenate(self.blocks)
+
+
 class Run:
     """One simulation of a scenario into a run directory."""
 
@@ -182,18 +221,10 @@ class Run:
             return self._run_async(progress)
         sc, plant, net = self.sc, self.plant, self.net
         held: dict[int, np.ndarray] = {}
-        rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
-        rows[:, :, 1] = np.arange(6)  # the leg column: an index into LEGS
         nodebuses = [net.nodes[leg] for leg in LEGS]
-        # trace columns from the seam's named fields (swing, contact; foot x, z, PEP, AEP)
-        of = self.fw.out_fields
-        o_targets = of["joint_target"]
-        o_flags = [of[n].start for n in ("swing", "ground_contact")]
-        o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
+        o_targets = self.fw.out_fields["joint_target"]
         perturbations = bool(sc.perturbation)
-        buffered = 0
         bar = self._progress_bar(progress)
-        blocks: list[np.ndarray] = []  # the trace in memory too, for the summary's metrics
         wall0 = time.perf_counter()
         error = None
         # The loop makes no reference cycles, so the cyclic garbage collector only costs time
@@ -201,6 +232,7 @@ class Run:
         gc_was_enabled = gc.isenabled()
         gc.disable()
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
+            rows = _TraceRows(trace, self.fw.out_fields)
             try:
                 for k in range(self.n_ticks):
                     t = k * self.period_s
@@ -221,18 +253,7 @@ class Run:
                             tq[i] = held[i]
                         for i in [i for i in held if i not in active]:
                             del held[i]
-                    r = rows[buffered]
-                    r[:, 0] = t
-                    r[:, 2:4] = out[:, o_flags]
-                    r[:, 4:8] = out[:, o_lengths] / 65536.0
-                    r[:, 8:11] = plant.body_pose()
-                    r[:, 11:14] = q
-                    r[:, 14:17] = tq
-                    buffered += 1
-                    if buffered == TRACE_FLUSH_TICKS:
-                        self._flush(trace, rows, buffered)
-                        blocks.append(rows[:buffered].copy())
-                        buffered = 0
+                    rows.add(t, out, plant.body_pose(), q, tq)
                     plant.set_targets(tq)
                     plant.step(self.period_s)
                     self.ticks_done = k + 1
@@ -248,15 +269,14 @@ class Run:
             finally:
                 if gc_was_enabled:
                     gc.enable()
-                self._flush(trace, rows, buffered)
-                blocks.append(rows[:buffered].copy())
+                rows.flush()
                 net.close()
                 if self.faults is not None:
                     self.faults.close()
                 if bar is not None:
                     bar.close()
         wall = time.perf_counter() - wall0
-        return self._finish(wall, error, np.concatenate(blocks))
+        return self._finish(wall, error, rows.all())
 
     def _run_async(self, progress: bool) -> dict[str, Any]:
         """The asynchronous loop (module docstring): one event at a time in global us."""
@@ -268,10 +288,7 @@ class Run:
         hooks_tick = self.faults.on_tick if self.faults is not None and self.faults.windows else None
         nodebuses = [net.nodes[leg] for leg in LEGS]
         body = net.body
-        of = self.fw.out_fields
-        o_targets = of["joint_target"]
-        o_flags = [of[n].start for n in ("swing", "ground_contact")]
-        o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
+        o_targets = self.fw.out_fields["joint_target"]
         # the joint targets: in force (per physics step), commanded (the trace), queued
         in_force = np.array(plant.targets)   # per leg, the command of its latest tick so far
         targets = in_force.copy()             # what the servos get (a held leg: where it is)
@@ -289,10 +306,6 @@ class Run:
         t, ms = clocks["BODY"].next_tick()
         events.push(t, 0, (BODY_EVENT, ms))
         events.push(0, 1, (SAMPLE, 0))
-        rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
-        rows[:, :, 1] = np.arange(6)
-        blocks: list[np.ndarray] = []
-        buffered = 0
         bar = self._progress_bar(progress)
         sniffer = net.sniffer
         wall0 = time.perf_counter()
@@ -322,6 +335,7 @@ class Run:
                 plant.step_one(targets.ravel())
 
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
+            rows = _TraceRows(trace, self.fw.out_fields)
             try:
                 while len(events):
                     t, prio, (what, ms) = events.pop()
@@ -358,22 +372,11 @@ class Run:
                         if hooks_tick is not None:
                             hooks_tick(k * self.period_ms, arbiter)
                         plant.sense()
-                        r = rows[buffered]
-                        r[:, 0] = k * self.period_s
-                        outs = np.array([nb.out for nb in nodebuses], dtype=np.float64)
-                        r[:, 2:4] = outs[:, o_flags]
-                        r[:, 4:8] = outs[:, o_lengths] / 65536.0
-                        r[:, 8:11] = plant.body_pose()
-                        r[:, 11:14] = plant.joint_angles()
                         tq = commanded.copy()
                         for i, v in held.items():
                             tq[i] = v
-                        r[:, 14:17] = tq
-                        buffered += 1
-                        if buffered == TRACE_FLUSH_TICKS:
-                            self._flush(trace, rows, buffered)
-                            blocks.append(rows[:buffered].copy())
-                            buffered = 0
+                        rows.add(k * self.period_s, np.array([nb.out for nb in nodebuses], dtype=np.float64),
+                                 plant.body_pose(), plant.joint_angles(), tq)
                         sniffer.poll(None)
                         if self.on_sample is not None:
                             self.on_sample(k)
@@ -395,8 +398,7 @@ class Run:
                 if gc_was_enabled:
                     gc.enable()
                 self.ticks_done = plant.steps * step_us // period_us  # the time the physics reached
-                self._flush(trace, rows, buffered)
-                blocks.append(rows[:buffered].copy())
+                rows.flush()
                 sniffer.poll(None)
                 if arbiter is not None and hasattr(arbiter, "finish_stats"):
                     arbiter.finish_stats()
@@ -406,12 +408,7 @@ class Run:
                 if bar is not None:
                     bar.close()
         wall = time.perf_counter() - wall0
-        return self._finish(wall, error, np.concatenate(blocks))
-
-    @staticmethod
-    def _flush(trace: recorder.TraceWriter, rows: np.ndarray, n: int) -> None:
-        if n:
-            trace.write_block(rows[:n].reshape(n * 6, rows.shape[2]))
+        return self._finish(wall, error, rows.all())
 
     @staticmethod
     def _series(trace: np.ndarray) -> analysis.GaitSeries:

@@ -262,22 +262,14 @@ class EventQueue:
 # The bus in time
 # -------------------------------------------------------------------------------------------
 
-class _Pending:
-    __slots__ = ("can_id", "seq", "sender", "msg", "submit_us", "bits")
-
-    def __init__(self, can_id, seq, sender, msg, submit_us, bits):
-        self.can_id, self.seq, self.sender, self.msg = can_id, seq, sender, msg
-        self.submit_us, self.bits = submit_us, bits
-
-
 class _OnWire:
     __slots__ = ("p", "start_us", "end_us", "corrupted")
 
-    def __init__(self, p: _Pending, start_us: int, end_us: int, corrupted: bool):
+    def __init__(self, p: "simbus._Pending", start_us: int, end_us: int, corrupted: bool):
         self.p, self.start_us, self.end_us, self.corrupted = p, start_us, end_us, corrupted
 
 
-class TimedArbiter:
+class TimedArbiter(simbus.MailboxArbiter):
     """CAN arbitration and bus time in microseconds on one walknet-sim channel.
 
     The loop sets `now_us` before each event and calls advance(t_us) before it: frames
@@ -289,65 +281,21 @@ class TimedArbiter:
     holds the bus (a burst)."""
 
     def __init__(self, channel: str, period_ms: int = 10, hooks: Any = None, bitrate: int = BITRATE):
-        self.channel = str(channel)
-        self.period_ms = period_ms
+        super().__init__(channel, period_ms, bitrate, hooks)
         self.us_per_bit = 1_000_000 // bitrate
-        self.bits_per_tick = bitrate * period_ms // 1000
-        self.hooks = hooks
-        self.names: dict[int, str] = {}
-        self.buses: dict[str, Any] = {}
-        self.pending: list[_Pending] = []
         self.on_wire: Optional[_OnWire] = None
         self.free_us = 0          # the bus is idle from here on
-        self.seq = 0
-        self.now_us = 0
-        self.now_ms = 0           # for the hooks: the ms of the event being handled
+        self.now_us = 0           # the loop sets it before each event
         self._window_us = period_ms * 1000
         self._window_bits: dict[int, int] = collections.Counter()
-        self.stats = {"frames": 0, "bits": 0, "waited": 0, "superseded": 0, "error_frames": 0,
-                      "max_tick_load": 0.0, "saturated_ticks": 0, "max_latency_us": 0,
-                      "mean_latency_us": 0.0}
+        self.stats.update(max_latency_us=0, mean_latency_us=0.0)
         self._latency_sum = 0
-        self.superseded_by: dict[str, int] = collections.Counter()
 
-    # -- the names of the nodes (faults.FaultInjector names every bus) ----------------------
-    def name(self, bus: Any, name: str) -> None:
-        self.names[id(bus)] = name
-        self.buses[name] = bus
+    def _queued_now(self) -> int:
+        return self.now_us
 
-    def name_of(self, bus: Any) -> str:
-        name = self.names.get(id(bus))
-        if name is None:
-            name = f"bus{len(self.buses)}"
-            self.name(bus, name)
-        return name
-
-    # -- senders -------------------------------------------------------------------------------
-    def submit(self, bus: Any, msg: Any) -> None:
-        sender = self.name_of(bus)
-        self.seq += 1
-        hooks = self.hooks
-        if hooks is not None and not hooks.on_send(sender, msg, self.seq, self.now_us // 1000):
-            return
-        self.enqueue(sender, msg, self.seq)
-
-    def enqueue(self, sender: str, msg: Any, seq: int) -> None:
-        can_id = msg.arbitration_id
-        now = self.now_us
-        for i, p in enumerate(self.pending):
-            if p.sender == sender and p.can_id == can_id and p.submit_us < now:
-                del self.pending[i]  # the newer state replaces the one that waited
-                self.stats["superseded"] += 1
-                self.superseded_by[sender] += 1
-                break
-        self.pending.append(_Pending(can_id, seq, sender, msg, now,
-                                     protocol.frame_bits(msg.dlc, extended=msg.is_extended_id)))
-
-    def flush_sender(self, sender: str) -> int:
-        kept = [p for p in self.pending if p.sender != sender]
-        n = len(self.pending) - len(kept)
-        self.pending = kept
-        return n
+    def _send_ms(self, msg: Any) -> int:
+        return self.now_us // 1000
 
     # -- the wire ------------------------------------------------------------------------------
     def advance(self, t_us: int) -> None:
@@ -364,10 +312,10 @@ class TimedArbiter:
             pending = self.pending
             if not pending:
                 return
-            first = pending[0].submit_us
+            first = pending[0].queued
             for q in pending:
-                if q.submit_us < first:
-                    first = q.submit_us
+                if q.queued < first:
+                    first = q.queued
             start = first if first > self.free_us else self.free_us
             if start >= t_us:
                 return
@@ -377,7 +325,7 @@ class TimedArbiter:
                 continue
             p = None  # arbitration: the lowest id among the frames waiting at start (then send order)
             for q in pending:
-                if q.submit_us <= start and (p is None or (q.can_id, q.seq) < (p.can_id, p.seq)):
+                if q.queued <= start and (p is None or (q.can_id, q.seq) < (p.can_id, p.seq)):
                     p = q
             pending.remove(p)  # on the wire: no longer in its mailbox to be replaced
             corrupted = hooks is not None and hooks.corrupted(p.sender, start // 1000)
@@ -397,7 +345,7 @@ class TimedArbiter:
             else:
                 self.pending.append(p)
             return
-        latency = w.start_us - p.submit_us
+        latency = w.start_us - p.queued
         self._latency_sum += latency
         self.stats["frames"] += 1
         if latency > self.stats["max_latency_us"]:
