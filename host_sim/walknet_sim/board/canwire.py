@@ -12,7 +12,9 @@ Faults for tests and fault scenarios: inject_tx_errors(cell, n) makes the next n
 attempts of that cell fail with a bit error (the frame is destroyed after its data field,
 an error frame follows), as a broken transceiver or a short would.
 
-Time runs in windows of 1 ms (window(ms)); the boards run their ms between windows.
+Time runs in windows of 1 ms (window(ms)); the boards run their ms between windows. An
+asynchronous run, where each board's ms comes from its own clock, runs the wire to any bit
+time (run_to): up to each board's ms before the board runs it.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from typing import Callable, Optional
 from .bxcan import LEC_BIT_DOMINANT, BxCan, Frame
 
 BITS_PER_MS = 500
+US_PER_BIT = 1000 // BITS_PER_MS
 INTERMISSION = 3
 ERROR_FRAME_BITS = 6 + 8  # error flag + delimiter (superposition of flags ignored)
 
@@ -119,6 +122,7 @@ class Wire:
         self.tx_errors: dict[str, int] = {}
         self.frames = 0
         self.bits = 0
+        self.last_end = 0            # the end of EOF of the last good frame (for on_frame)
 
     def attach(self, name: str, cell: BxCan) -> None:
         self.cells.append((name, cell))
@@ -132,9 +136,17 @@ class Wire:
         self.tx_errors[name] = self.tx_errors.get(name, 0) + n
 
     def window(self, ms: int) -> None:
-        """Run the bus over [ms, ms + 1) ms."""
-        end = (ms + 1) * BITS_PER_MS
+        """Run the bus over [ms, ms + 1) ms (the lockstep harness: the boards run between)."""
         self.t = max(self.t, ms * BITS_PER_MS)
+        self.run_to((ms + 1) * BITS_PER_MS)
+
+    def run_to(self, end: int) -> None:
+        """Run the bus up to bit time `end` (an asynchronous run: the boards run their ms at
+        times of their own clocks, and the wire runs up to each of them first). Every frame
+        whose EOF ends at or before `end` reaches the other cells; arbitration happens at
+        every free bit time before `end` at which a cell or an outside sender has a frame.
+        Only the wire changes the cells while it runs, so a bus idle at `end` stays idle up to
+        there; a frame loaded at `end` arbitrates from `end` on."""
         while True:
             if self.current is not None:
                 fin = self.current[0]
@@ -205,5 +217,6 @@ class Wire:
         if ok:
             self.frames += 1
             self.bits += fin - t0
+            self.last_end = fin
             if self.on_frame is not None:
                 self.on_frame(f, name, t0)
