@@ -381,6 +381,18 @@ class Plant:
         hit = self._world.ray_fraction((tip[0], tip[1]), (0.0, -reach), self._queries[leg])
         return q, hit is not None
 
+    def leg_contact(self, leg: int) -> bool:
+        """leg's ground contact in the present state (read_leg's contact, without drawing
+        joint noise): a foot switch that a board samples every ms."""
+        if self._foot_touch[leg] > 0:
+            return True
+        if self._tips_at != self._steps:
+            self._tip_pos = self._tips.world_points(self._tip_local).astype(np.float64)
+            self._tips_at = self._steps
+        tip = self._tip_pos[leg]
+        reach = self.geometry.foot_radius + self.physics.contact_threshold
+        return self._world.ray_fraction((tip[0], tip[1]), (0.0, -reach), self._queries[leg]) is not None
+
     def sense(self) -> None:
         """The whole-robot update of the present state (what step() does after its steps)."""
         self._update_sensors()

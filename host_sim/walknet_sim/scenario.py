@@ -331,9 +331,6 @@ def validate(sc: Scenario) -> None:
     except timing_mod.TimingError as e:
         raise ScenarioError(str(e)) from None
     if sc.timing.mode == "async":
-        if sc.firmware.backend == "board":
-            raise ScenarioError("scenario key 'timing.mode': the emulated boards run in lockstep "
-                                "(--timing lockstep)")
         if sc.bus.interface not in ASYNC_INTERFACES:
             raise ScenarioError(f"scenario key 'bus.interface': an asynchronous run (timing.mode 'async', "
                                 f"the default) needs an in-process bus ({', '.join(ASYNC_INTERFACES)}), not "

@@ -179,6 +179,8 @@ class Run:
 
     def run(self, progress: bool = False) -> dict[str, Any]:
         if self.clocks is not None:
+            if self.sc.firmware.backend == "board":
+                return self._run_async_board(progress)
             return self._run_async(progress)
         sc, plant, net = self.sc, self.plant, self.net
         held: dict[int, np.ndarray] = {}
@@ -408,6 +410,159 @@ class Run:
         wall = time.perf_counter() - wall0
         return self._finish(wall, error, np.concatenate(blocks))
 
+    def _run_async_board(self, progress: bool) -> dict[str, Any]:
+        """The asynchronous loop with six emulated boards (module docstring, docs/boards.md):
+        every board's SysTick ms at the global time its own clock gives, the wire (bit-timed,
+        board/canwire.py) run up to each of them first; a board's control-tick ms (every
+        period_ms-th) starts up to its clock's jitter late, reads the plant then and commands
+        it from then on; the foot switch follows the plant at every ms (the board's
+        debouncer samples it every ms)."""
+        sc, plant, net, clocks = self.sc, self.plant, self.net, self.clocks
+        period_us = self.period_ms * 1000
+        tick_ms = self.period_ms
+        end_us = self.n_ticks * period_us
+        step_us = plant.step_us
+        boards = [net.nodes[leg] for leg in LEGS]
+        legclocks = [clocks[leg] for leg in LEGS]
+        body = net.body
+        net.start_async()
+        wire_to = net.wire_to
+        of = self.fw.out_fields
+        o_targets = of["joint_target"]
+        o_flags = [of[n].start for n in ("swing", "ground_contact")]
+        o_lengths = [of[n].start for n in ("foot_x", "foot_z", "pep_x", "aep_x")]
+        in_force = np.array(plant.targets)
+        targets = in_force.copy()
+        commanded = in_force.copy()
+        queued: collections.deque = collections.deque()
+        windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
+                   for p in sc.perturbation]
+        held: dict[int, np.ndarray] = {}
+        events = timing.EventQueue()
+        BODY_EVENT, SAMPLE = 6, 7
+        for i, c in enumerate(legclocks):
+            # The board's ms 0 is its boot (BoardLeg ran it up to its first SysTick wait): the
+            # clock's tick 0 (local 0) is spent there; tick k is the board's ms k x tick_ms.
+            c.next_tick()
+            c.ticks = c.max_jitter_us = 0
+            events.push(c.global_us_of_local(1000), i, (i, 1))
+        t, ms = clocks["BODY"].next_tick()
+        events.push(t, BODY_EVENT, (BODY_EVENT, ms))
+        events.push(0, SAMPLE, (SAMPLE, 0))
+        rows = np.zeros((TRACE_FLUSH_TICKS, 6, 17))
+        rows[:, :, 1] = np.arange(6)
+        blocks: list[np.ndarray] = []
+        buffered = 0
+        bar = self._progress_bar(progress)
+        sniffer = net.sniffer
+        wall0 = time.perf_counter()
+        error = None
+        gc_was_enabled = gc.isenabled()
+        gc.disable()
+
+        def advance_plant(t_us: int) -> None:
+            """Every physics step that ends at or before t_us, each with the targets in force
+            at its start (as in _run_async)."""
+            while (plant.steps + 1) * step_us <= t_us:
+                s_us = plant.steps * step_us
+                while queued and queued[0][0] <= s_us:
+                    _, i, cmd = queued.popleft()
+                    in_force[i] = cmd
+                    if i not in held:
+                        targets[i] = cmd
+                if windows:
+                    hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
+                    for i in hold:
+                        if i not in held:
+                            held[i] = plant.exact_leg_angles(i)
+                        targets[i] = held[i]
+                    for i in [i for i in held if i not in hold]:
+                        del held[i]
+                        targets[i] = in_force[i]
+                plant.step_one(targets.ravel())
+
+        with recorder.TraceWriter(self.out / "trace.csv") as trace:
+            try:
+                while len(events):
+                    t, _prio, (what, m) = events.pop()
+                    if t >= end_us:
+                        break
+                    wire_to(t)
+                    if (plant.steps + 1) * step_us <= t:
+                        advance_plant(t)
+                    if what < 6:  # one SysTick ms of a board
+                        nb = boards[what]
+                        if m % tick_ms == 0:  # its control tick: the sensors of now, its outputs from now
+                            q, contact = plant.read_leg(what)
+                            nb.set_inputs((int(round(q[0] * 65536.0)), int(round(q[1] * 65536.0)),
+                                           int(round(q[2] * 65536.0))), contact)
+                            nb.board.run_until(m)
+                            nb.capture_tx()
+                            nb.make_out()
+                            cmd = plant.clip_targets(what, [w / 65536.0 for w in nb.out[o_targets]])
+                            commanded[what] = cmd
+                            queued.append((t, what, cmd))
+                        else:
+                            nb.set_switch(plant.leg_contact(what))
+                            nb.board.run_until(m)
+                        m += 1
+                        c = legclocks[what]
+                        if m % tick_ms == 0:
+                            t2, _ = c.next_tick()   # the tick's jitter: its ms starts late
+                        else:
+                            t2 = c.global_us_of_local(m * 1000)
+                        events.push(t2 if t2 > t else t, what, (what, m))  # a ms never before the last
+                    elif what == BODY_EVENT:
+                        body.send_command(m, getattr(sc, "walk", True), sc.speed_mps)
+                        t2, ms2 = clocks["BODY"].next_tick()
+                        events.push(t2, BODY_EVENT, (BODY_EVENT, ms2))
+                    else:  # the run's 10 ms grid: falls, the trace
+                        k = m
+                        plant.sense()
+                        r = rows[buffered]
+                        r[:, 0] = k * self.period_s
+                        outs = np.array([nb.out for nb in boards], dtype=np.float64)
+                        r[:, 2:4] = outs[:, o_flags]
+                        r[:, 4:8] = outs[:, o_lengths] / 65536.0
+                        r[:, 8:11] = plant.body_pose()
+                        r[:, 11:14] = plant.joint_angles()
+                        tq = commanded.copy()
+                        for i, v in held.items():
+                            tq[i] = v
+                        r[:, 14:17] = tq
+                        buffered += 1
+                        if buffered == TRACE_FLUSH_TICKS:
+                            self._flush(trace, rows, buffered)
+                            blocks.append(rows[:buffered].copy())
+                            buffered = 0
+                        sniffer.poll(None)
+                        if self.on_sample is not None:
+                            self.on_sample(k)
+                        if bar is not None:
+                            bar.update(1)
+                        if k + 1 < self.n_ticks:
+                            events.push((k + 1) * period_us, SAMPLE, (SAMPLE, k + 1))
+                wire_to(end_us)
+                advance_plant(end_us)
+                plant.sense()
+            except KeyboardInterrupt:
+                error = "interrupted"
+            except Exception as e:
+                error = f"{type(e).__name__}: {e}"
+                traceback.print_exc()
+            finally:
+                if gc_was_enabled:
+                    gc.enable()
+                self.ticks_done = plant.steps * step_us // period_us
+                self._flush(trace, rows, buffered)
+                blocks.append(rows[:buffered].copy())
+                sniffer.poll(None)
+                net.close()
+                if bar is not None:
+                    bar.close()
+        wall = time.perf_counter() - wall0
+        return self._finish(wall, error, np.concatenate(blocks))
+
     @staticmethod
     def _flush(trace: recorder.TraceWriter, rows: np.ndarray, n: int) -> None:
         if n:
@@ -433,6 +588,10 @@ class Run:
             a = self.faults.arbiter if self.faults is not None else None
             if a is not None:
                 rep["bus"] = {k: a.stats[k] for k in ("max_latency_us", "mean_latency_us", "waited")}
+            wire = getattr(self.net, "wire", None)
+            if wire is not None:  # the emulated boards: their SysTick clocks, the bit-timed wire
+                rep["clocks_of"] = "boards"
+                rep["bus"] = {"frames": wire.frames, "bits": wire.bits}
         return rep
 
     def _finish(self, wall_s: float, error: Optional[str], trace: np.ndarray) -> dict[str, Any]:

@@ -22,6 +22,12 @@ it as it drives the host library. One control tick at sim time t (ms):
      (no pulses = the servo is limp: the harness holds the measured angle); swing, contact,
      foot x/z and PEP from the LEG_STATE frame the board loaded into a mailbox in that tick
      (what it tells the bus); AEP is not on the bus: 0.
+
+An asynchronous run (simulation.Run._run_async_board, docs/boards.md) drives the same boards
+on clocks of their own instead of tick_q16: after start_async() each board's ms runs when
+the loop says (board.run_until(m)), the wire runs to any bit time (Wire.run_to) first, the
+body node's frames go straight into the wire's outside queue, and every frame reaches
+can.log stamped with its end-of-frame time in microseconds.
 """
 from __future__ import annotations
 
@@ -34,7 +40,7 @@ from .. import paths
 from ..bus import BodyNode, Sniffer, open_bus
 from ..firmware import LEGS, Firmware
 from .bxcan import Frame
-from .canwire import Wire
+from .canwire import US_PER_BIT, Wire
 from .config_page import ConfigPage
 from .stm32 import FLASH_BASE, Board, load_elf_segments
 
@@ -156,6 +162,10 @@ class BoardLeg:
         if f.can_id == self._own_leg_state and len(f.data) == 8:
             self._last_leg_state = f.data
 
+    def set_switch(self, contact: bool) -> None:
+        """The foot switch alone (the board samples it every ms; drive() is a no-op unchanged)."""
+        self.board.gpio[SWITCH_PORT].drive(SWITCH_PIN, 0 if contact else None)
+
     def make_out(self) -> None:
         o, of = self.out, self._of
         pulses = self.board.pwm_pulses_us()
@@ -189,6 +199,21 @@ class BoardLeg:
         return c
 
 
+class _OutsideSender:
+    """The body node's bus in an asynchronous run: its frames queue at the wire's outside
+    sender, which arbitrates like any node (python-can Bus.send's signature)."""
+
+    def __init__(self, outside):
+        self.outside = outside
+
+    def send(self, msg, timeout=None) -> None:
+        self.outside.queue.append(Frame(msg.arbitration_id, bytes(msg.data[:msg.dlc]), msg.is_extended_id,
+                                        msg.is_remote_frame))
+
+    def shutdown(self) -> None:
+        pass
+
+
 class BoardNetwork:
     """Six emulated boards, the body node and a sniffer (the interface of bus.LegNetwork)."""
 
@@ -207,8 +232,30 @@ class BoardNetwork:
         self._in_order = [self.nodes[leg] for leg in LEGS if leg in self.nodes]
         self.ms = 0            # board clock: sim time + 10 ms (module docstring)
         self.silenced: set[str] = set()
+        self.async_mode = False
+
+    def start_async(self) -> None:
+        """From now on the loop runs each board's ms and the wire in global time
+        (simulation.Run._run_async_board): the body node sends into the wire's outside queue
+        (its frames reach can.log when the wire has carried them), and every frame is logged
+        with its end-of-frame time."""
+        self.async_mode = True
+        self.body.bus.shutdown()
+        self.body.bus = _OutsideSender(self.outside)
+
+    def wire_to(self, t_us: int) -> None:
+        """An asynchronous run: the wire up to global time t_us (its bit time, rounded down)."""
+        self.wire.run_to(t_us // US_PER_BIT)
 
     def _on_wire_frame(self, f: Frame, sender: str, t0_bits: int) -> None:
+        if self.async_mode:  # every frame at its end of frame, the body's too
+            for nb in self._in_order:
+                if nb.name == sender:
+                    nb.on_frame(f)
+            self.gateway.send(can.Message(arbitration_id=f.can_id, data=f.data, is_extended_id=f.extended,
+                                          is_remote_frame=f.rtr,
+                                          timestamp=self.wire.last_end * US_PER_BIT / 1_000_000))
+            return
         start_ms = t0_bits // 500
         stamp_ms = max(0, (start_ms - 10) // 10 * 10)   # the sim tick that sent it
         for nb in self._in_order:
@@ -247,7 +294,11 @@ class BoardNetwork:
 
     def flush(self) -> None:
         """The end of a run: the wire finishes the frames the last tick sent (the boards are
-        not run any more), so that can.log holds every tick's frames as a host run's does."""
+        not run any more), so that can.log holds every tick's frames as a host run's does.
+        An asynchronous run ends where its time ends (the loop ran the wire up to there)."""
+        if self.async_mode:
+            self.sniffer.poll(None)
+            return
         for m in range(self.ms + 1, self.ms + 11):
             self.wire.window(m)
         self.ms += 10
