@@ -14,6 +14,10 @@ steps at its own rate, the bus carries frames in microseconds (Run._run_async):
     the frames in its receive queue, steps its firmware with its own clock's now_ms, and
     sends; its targets hold from its tick until its next one.
 
+async with six emulated boards (firmware.backend "board", Run._run_async_board): the same
+clocks, but the events are each board's SysTick ms (its control tick every 10th, up to its
+jitter late), and the bit-timed wire (board/canwire.py) runs up to each of them first.
+
 lockstep: one control tick (10 ms, the firmware's control_period_ms) at time t:
   1. the plant's sensors of time t (joint angles, ground contact) go to each leg node;
   2. each node takes the frames pending on its own python-can Bus (all sent in earlier
@@ -102,6 +106,36 @@ def _terrain_json(terrain: Terrain, x_lo: float, x_hi: float) -> dict:
     xs = np.round(np.arange(x_lo, x_hi, 0.005), 6)
     return {"tracks": {leg: {"x": xs.tolist(), "z": np.round(terrain.height(i, xs), 6).tolist()}
                        for i, leg in enumerate(LEGS)}}
+
+
+def _plant_stepper(plant: Plant, queued: collections.deque, in_force: np.ndarray, targets: np.ndarray,
+                   windows: list, held: dict) -> Callable[[int], None]:
+    """advance_plant(t_us) of the asynchronous loops: every physics step that ends at or
+    before t_us, each with the targets in force at its start (a leg's new targets count from
+    its tick on: `queued` holds (from us, leg, targets) in time order; a perturbation window
+    holds a leg's servos where the leg is)."""
+    step_us = plant.step_us
+
+    def advance_plant(t_us: int) -> None:
+        while (plant.steps + 1) * step_us <= t_us:
+            s_us = plant.steps * step_us
+            while queued and queued[0][0] <= s_us:
+                _, i, cmd = queued.popleft()
+                in_force[i] = cmd
+                if i not in held:
+                    targets[i] = cmd
+            if windows:
+                hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
+                for i in hold:
+                    if i not in held:  # the servos hold where the leg is
+                        held[i] = plant.exact_leg_angles(i)
+                    targets[i] = held[i]
+                for i in [i for i in held if i not in hold]:
+                    del held[i]
+                    targets[i] = in_force[i]
+            plant.step_one(targets.ravel())
+
+    return advance_plant
 
 
 class Run:
@@ -302,26 +336,7 @@ class Run:
         gc_was_enabled = gc.isenabled()
         gc.disable()
 
-        def advance_plant(t_us: int) -> None:
-            """Every physics step that ends at or before t_us, each with the targets in force
-            at its start (a leg's new targets count from its tick on)."""
-            while (plant.steps + 1) * step_us <= t_us:
-                s_us = plant.steps * step_us
-                while queued and queued[0][0] <= s_us:
-                    _, i, cmd = queued.popleft()
-                    in_force[i] = cmd
-                    if i not in held:
-                        targets[i] = cmd
-                if windows:
-                    hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
-                    for i in hold:
-                        if i not in held:  # the servos hold where the leg is
-                            held[i] = plant.exact_leg_angles(i)
-                        targets[i] = held[i]
-                    for i in [i for i in held if i not in hold]:
-                        del held[i]
-                        targets[i] = in_force[i]
-                plant.step_one(targets.ravel())
+        advance_plant = _plant_stepper(plant, queued, in_force, targets, windows, held)
 
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
             try:
@@ -460,26 +475,7 @@ class Run:
         gc_was_enabled = gc.isenabled()
         gc.disable()
 
-        def advance_plant(t_us: int) -> None:
-            """Every physics step that ends at or before t_us, each with the targets in force
-            at its start (as in _run_async)."""
-            while (plant.steps + 1) * step_us <= t_us:
-                s_us = plant.steps * step_us
-                while queued and queued[0][0] <= s_us:
-                    _, i, cmd = queued.popleft()
-                    in_force[i] = cmd
-                    if i not in held:
-                        targets[i] = cmd
-                if windows:
-                    hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
-                    for i in hold:
-                        if i not in held:
-                            held[i] = plant.exact_leg_angles(i)
-                        targets[i] = held[i]
-                    for i in [i for i in held if i not in hold]:
-                        del held[i]
-                        targets[i] = in_force[i]
-                plant.step_one(targets.ravel())
+        advance_plant = _plant_stepper(plant, queued, in_force, targets, windows, held)
 
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
             try:
