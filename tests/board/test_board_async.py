@@ -1,14 +1,14 @@
 """Six emulated boards on six clocks (`walknet-sim run --firmware board --timing async`):
 each board's SysTick ms at the time its own clock gives (timing.make_clocks, the same
 clocks as a host run of the same seed), the bit-timed wire run up to each board's ms, every
-frame in can.log at its end-of-frame time (docs/boards.md, "Emulated boards on six clocks")."""
+frame in can.log at its end-of-frame time (docs/boards.md, "The emulated boards on six clocks")."""
 import collections
 
 import pytest
 
 from walknet_sim import paths, scenario, timing
 from walknet_sim.board.bxcan import Frame
-from walknet_sim.board.canwire import INTERMISSION, US_PER_BIT, frame_bits
+from walknet_sim.board.canwire import INTERMISSION, US_PER_BIT, Wire, frame_bits
 from walknet_sim.firmware import LEGS
 from walknet_sim.simulation import run_scenario
 
@@ -53,6 +53,9 @@ def test_host_and_board_on_the_same_clocks_walk_alike(tmp_path):
         for key in ("phase_us", "drift_ppm", "period_us", "jitter_us"):
             assert b[key] == h[key], (node, key)
     assert board["timing"]["clocks_of"] == "boards"
+    for leg in LEGS:   # the boards' own receive FIFOs and transmitters had nothing to lose
+        c = board["node_counters"][leg]
+        assert c["rx_overrun"] == 0 and c["tx_err"] == 0 and c["resets"] == 0, (leg, c)
     assert board["falls"] == 0 and host["falls"] == 0
     for leg in LEGS:
         assert abs(board["steps_per_leg"][leg] - host["steps_per_leg"][leg]) <= 1, leg
@@ -108,3 +111,23 @@ def test_a_fast_oscillator_sends_two_percent_more(tmp_path):
     # without jitter the period is the clock's to within the bus wait (< 1 ms over the run)
     assert abs(period - s["timing"]["nodes"]["L1"]["period_us"]) < 1_000 / (len(times) - 1) + 1
     assert s["timing"]["nodes"]["L1"]["period_us"] == pytest.approx(10_000 / 1.02, abs=0.01)
+
+
+def test_wire_runs_to_any_bit_time():
+    """Wire.run_to: a frame completes at its own bit time whatever steps the wire is run in
+    (one call, every bit, or odd points): the boards' ms fall anywhere between bits."""
+    f = [Frame(0x010, bytes([0x55] * 8)), Frame(0x020, b"\x01")]
+    ends = {}
+    for steps in ((1000,), tuple(range(1, 1001)), (137, 300, 301, 999, 1000)):
+        wire = Wire(on_frame=lambda fr, sender, t0: got.append((fr.can_id, t0, wire.last_end)))
+        got = []
+        out = wire.external("body")
+        wire.run_to(5)                 # idle up to bit 5: the frames are queued at bit 5
+        out.queue.extend(f)
+        for b in steps:
+            wire.run_to(b)
+        ends[steps] = got
+    first = ends[(1000,)]
+    assert all(v == first for v in ends.values())
+    n0, n1 = frame_bits(f[0]), frame_bits(f[1])
+    assert first == [(0x010, 5, 5 + n0), (0x020, 5 + n0 + INTERMISSION, 5 + n0 + INTERMISSION + n1)]
