@@ -95,6 +95,9 @@ help:
 	@echo "  make bench-firmware | bench-sim | bench-plant | bench-board | bench-flash | bench-sweep"
 	@echo "  make experiments [EXPERIMENTS=starts,ground]   the paper's results into out/experiments/ (docs/experiments.md)"
 	@echo "  make experiments-quick     the reduced set"
+	@echo "  make experiments TIMING=stress|lockstep   at another clock setting (docs/timing.md)"
+	@echo "  make experiments-timing    experiment 7: the goals at lockstep, realistic and stress clocks"
+	@echo "  make experiments-timing-quick   the same on the reduced sweeps"
 
 setup: $(VENV)/.stamp
 
