@@ -54,10 +54,8 @@ BODY_PERIOD_US = 20_000
 MODES = ("async", "lockstep")
 DRIFT_MAX_PPM = 50_000.0
 """The largest drift a [timing] table may ask for (5 %: past any oscillator of a working board)."""
-BITRATE = 500_000
-US_PER_BIT = 1_000_000 // BITRATE
-ERROR_FRAME_BITS = 23
-"""An error frame: 6 flag + up to 6 echoed flag + 8 delimiter bits + 3 interframe space."""
+BITRATE = simbus.BITRATE
+ERROR_FRAME_BITS = simbus.ERROR_FRAME_BITS
 REALISTIC = {"phase_ms": "random", "drift_ppm": 50.0, "jitter_us": 200.0}
 """The default: random power-up phases, crystals (+-50 ppm), 200 us of main-loop jitter."""
 STRESS = {"phase_ms": "random", "drift_ppm": 20_000.0, "jitter_us": 1000.0}
