@@ -25,7 +25,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from . import analysis, protocol
+from . import analysis, protocol, tickclock
 from .analysis import GaitSeries, TIME_DECIMALS
 from .recorder import LEGS
 
@@ -414,6 +414,8 @@ def analyze_run(run_dir: str | Path, dbc_path=None, pos_tol_m: float = POS_TOL_M
         period = json.loads(robot.read_text()).get("control_period_s")
     log = load_log(d / "can.log", dbc_path, period)
     report: dict[str, Any] = {"run_dir": str(d), "can_metrics": metrics_from_log(log)}
+    # each node's tick period, phase (after L1), jitter and drift from the frames' stamps
+    report["tick_clocks"] = tickclock.as_dict(tickclock.tick_clocks(read_log(d / "can.log")[0], db=load_dbc(dbc_path)))
     trace_path = d / "trace.csv"
     if not trace_path.exists():
         report.update(agree=None, comparison=None, trace_metrics=None)
@@ -452,6 +454,10 @@ def format_report(report: dict, verbose: bool = False) -> str:
                f"{_fmt(m['mean_stance_duration_s'])} s, duty {_fmt(m['mean_duty_factor'])}")
     out.append("  gait " + " ".join(f"{k}={v:.3f}" for k, v in m["gait_fractions"].items())
                + f", tripod coordination strength {_fmt(m['tripod_coordination_strength'])}")
+    if report.get("tick_clocks"):
+        tcl = report["tick_clocks"]
+        out += tickclock.format_clocks({n: tickclock.NodeClock(**c) for n, c in tcl["nodes"].items()},
+                                       tcl["reference"])
     cmp = report.get("comparison")
     if cmp is None:
         out.append("no trace.csv: nothing to compare")
