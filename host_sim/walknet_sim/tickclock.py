@@ -32,16 +32,21 @@ R3 BODY:
                  (us; population sd, the residuals of a least-squares fit have mean 0).
   jitter_max_us  the largest residual in magnitude (us).
 
-Indexing (which tick a frame belongs to): each frame's time difference from the node's first
-frame is rounded to the period of the line fitted so far (the nominal period before there is
-a line), so a missing frame leaves a hole and the index after it is still right, and a drift
-of any realistic size is followed. When the frame has a rolling counter (LEG_STATE's 4-bit
-ALIVE, BODY_COMMAND's 4-bit COUNTER, +1 per tick at the sender) the index is then moved to the
-nearest one that agrees with the counter: a frame up to 8 ticks late or early still lands on
-its own tick (under emulation a frame 10-20 ms late is common, and rounding the time alone
-would put it on the next tick). Without a counter (use_counter=False, or a frame whose
-counter cannot be read) the time alone decides: right while the jitter stays below half a
-period.
+Indexing (which tick a frame belongs to): by the frames' rolling counter where they have one
+(LEG_STATE's 4-bit ALIVE, BODY_COMMAND's 4-bit COUNTER, +1 per tick at the sender, lost frames
+included): the counter's step from the previous frame is the number of ticks between them.
+So a missing frame leaves a hole and the index after it is still right, and a frame any
+amount late, or frames bunched up by a starved machine (under emulation a tick 10-40 ms late
+followed by quick ones, and stalls of a quarter second, are common), stay on their own ticks.
+Only a gap of 16 nominal periods or more could hide whole turns of the counter (16 lost
+frames in a row, or a node held up that long): when the node's other intervals keep the
+schedule (a bus, the simulator) the time says how many turns were lost; when they are
+irregular themselves (a starved VM: intervals of 0 to 80 ms, hold-ups of a quarter second
+followed by bursts), the gap is taken for a hold-up and no tick counted as missing. Without a counter (use_counter=False, or a frame too short to hold it) the
+time alone decides: each frame's time since the node's first frame is rounded to the line
+fitted so far (the nominal period before there is one), which follows any realistic drift
+and is right while the jitter stays below half a period; beyond that frames land on a
+neighbouring tick and show as duplicates and missing ticks.
 
 What the stamps mean decides what the phase means: the simulator's lockstep can.log stamps
 every frame of a tick with the tick's start (all nodes at one phase, no jitter, no drift); a
@@ -144,28 +149,47 @@ def _fit(k: np.ndarray, t_us: np.ndarray) -> tuple[float, float]:
     return float(t_us.mean() - p * k.mean()), p
 
 
-def _index(t_us: np.ndarray, nominal_us: float, counters: Optional[list[int]], modulo: int) -> np.ndarray:
-    """The tick index of each frame (t_us relative to the first frame, sorted): rounded to
-    the line fitted so far (running sums), then moved to agree with the counter."""
+def _index_by_counter(t_us: np.ndarray, nominal_us: float, counters: list[int], modulo: int) -> np.ndarray:
+    """The tick index of each frame from its rolling counter: the counter's step from the
+    previous frame is the number of ticks between them, lateness and bunching aside.
+
+    Only a gap long enough to hide whole turns of the counter (`modulo` nominal periods or
+    more) is ambiguous: `modulo` lost frames of a node that kept its schedule, or a node that
+    was held up and then caught up (absolute deadlines: a burst of quick ticks), as a starved
+    machine does. The node's other intervals decide: when they keep the schedule (their median
+    distance from counter step x nominal period is under a quarter period) the time says how
+    many turns were lost; when they are irregular themselves, the gap is taken for a hold-up."""
+    n = len(t_us)
+    k = np.zeros(n, dtype=np.int64)
+    turns = np.zeros(n, dtype=np.int64)
+    off = []
+    for i in range(1, n):
+        d = (counters[i] - counters[i - 1]) % modulo
+        dt = t_us[i] - t_us[i - 1]
+        k[i] = k[i - 1] + d
+        turns[i] = max(0, int(round((dt / nominal_us - d) / modulo)))
+        if not turns[i]:
+            off.append(abs(dt - d * nominal_us))
+    if turns.any() and off and float(np.median(off)) < nominal_us / 4:
+        k += np.cumsum(turns) * modulo
+    return k
+
+
+def _index_by_time(t_us: np.ndarray, nominal_us: float) -> np.ndarray:
+    """The tick index of each frame (t_us relative to the first frame, sorted) by time alone:
+    rounded to the line fitted so far (running sums; the nominal period before there is one)."""
     n = len(t_us)
     k = np.zeros(n, dtype=np.int64)
     s_k = s_t = s_kk = s_kt = 0.0
-    m = 0
     a, p = 0.0, nominal_us
     for i in range(n):
-        if m >= 2 and i % 8 == 0:  # refit every few frames from the running sums
-            den = m * s_kk - s_k * s_k
+        if i >= 2 and i % 8 == 0:  # refit every few frames from the running sums
+            den = i * s_kk - s_k * s_k
             if den > 0:
-                p = (m * s_kt - s_k * s_t) / den
-                a = (s_t - p * s_k) / m
+                p = (i * s_kt - s_k * s_t) / den
+                a = (s_t - p * s_k) / i
         ki = int(round((t_us[i] - a) / p)) if i else 0
-        if counters is not None and i:
-            d = (counters[i] - counters[0] - ki) % modulo
-            if d >= modulo // 2:
-                d -= modulo
-            ki += d
         k[i] = ki
-        m += 1
         s_k += ki
         s_t += t_us[i]
         s_kk += ki * ki
@@ -183,7 +207,10 @@ def _one(msg: _Msg, times: list[float], data: list[bytes], use_counter: bool) ->
         c = [_counter(msg, data[i]) for i in order]
         if all(x is not None for x in c):
             counters = c
-    k = _index(t_us, msg.nominal_us, counters, 1 << msg.counter_bits)
+    if counters is not None:
+        k = _index_by_counter(t_us, msg.nominal_us, counters, 1 << msg.counter_bits)
+    else:
+        k = _index_by_time(t_us, msg.nominal_us)
     uniq = np.unique(k)
     k = k - uniq[0]  # a frame early enough to index below the first one starts the count
     uniq = uniq - uniq[0]
@@ -288,8 +315,9 @@ def timing_table(clocks: dict[str, NodeClock], seed: int = 1) -> dict[str, Any]:
     """The simulator's scenario table [timing] that gives its nodes these clocks:
 
         mode = "async", seed = N,
-        phase_ms  = [L1, L2, L3, R1, R2, R3, BODY]   each in [0, period), the phases above
-                                                      (relative to whatever `reference` was)
+        phase_ms  = [L1, L2, L3, R1, R2, R3, BODY]   the phases above (relative to whatever
+                                                      `reference` was), each in [0, nominal
+                                                      period): 10 ms for a leg, 20 for the body
         drift_ppm = [seven values]                    the drifts above
         jitter_us = X                                 one figure for every node: the root
                                                       mean square of the seven jitter_sd_us
@@ -302,8 +330,8 @@ def timing_table(clocks: dict[str, NodeClock], seed: int = 1) -> dict[str, Any]:
     phase = []
     for n in NODES:
         c = clocks[n]
-        ph = round(c.phase_us / 1000.0, 3)
-        phase.append(0.0 if ph >= round(c.period_us / 1000.0, 3) else ph)  # rounding must not reach the period
+        ph = round(math.fmod(c.phase_us, c.nominal_us) / 1000.0, 3)
+        phase.append(0.0 if ph >= c.nominal_us / 1000.0 else ph)  # rounding must not reach the period
     sd = [clocks[n].jitter_sd_us for n in NODES]
     return {"mode": "async", "seed": int(seed), "phase_ms": phase,
             "drift_ppm": [round(clocks[n].drift_ppm, 1) for n in NODES],

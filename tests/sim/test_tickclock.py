@@ -119,9 +119,10 @@ def test_lost_frames_are_holes_not_a_shift(tmp_path):
 
 
 def test_a_late_frame_stays_on_its_tick_by_its_counter(tmp_path):
-    """Frames 6-18 ms late (what a starved VM does): by the counter each stays on its own
-    tick and shows as a residual of its lateness; by time alone it lands on the next tick."""
-    late = {"L3": {50: 6000.0, 400: 12000.0, 401: 8000.0, 900: 18000.0}}
+    """Frames 6-18 ms late (what a starved VM does; a node's frames stay in order, so the
+    one after a late one is late too): by the counter each stays on its own tick and shows as
+    a residual of its lateness; by time alone it lands on the next tick."""
+    late = {"L3": {50: 6000.0, 400: 12000.0, 401: 8000.0, 900: 18000.0, 901: 8100.0, 902: 100.0}}
     clocks = {"L1": (0.0, 0.0, 0.0), "L3": (0.0, 2500.0, 0.0)}
     synthetic_log(tmp_path / "can.log", clocks, 1000, late=late)
     c = tc.clocks_from_log(tmp_path / "can.log")["L3"]
@@ -130,6 +131,40 @@ def test_a_late_frame_stays_on_its_tick_by_its_counter(tmp_path):
     assert c.period_us == pytest.approx(10_000.0, abs=0.5)
     t = tc.clocks_from_log(tmp_path / "can.log", use_counter=False)["L3"]
     assert t.duplicates >= 3 and t.missing >= 3  # why the counter is used
+
+
+def test_a_long_silence_on_schedule_counts_its_lost_frames(tmp_path):
+    """40 frames of R2 lost in a row (more than two turns of the 4-bit counter) while its
+    clock keeps its schedule: the time says how many turns, and the holes are counted."""
+    synthetic_log(tmp_path / "can.log", CLOCKS, 1000, drop={"R2": set(range(300, 340))})
+    for use_counter in (True, False):
+        c = tc.clocks_from_log(tmp_path / "can.log", use_counter=use_counter)["R2"]
+        assert (c.missing, c.gaps, c.frames, c.ticks) == (40, 1, 960, 1000), use_counter
+        assert c.period_us == pytest.approx(period_of("R2"), abs=0.05)
+
+
+def test_a_held_up_node_that_catches_up_lost_nothing(tmp_path):
+    """What a starved VM does (measured: intervals of 0 to 80 ms, hold-ups of 250 ms and
+    more): each tick at its 10 ms deadline or, if the node was held up, as soon as it runs
+    again, back to back. Every frame is there (ALIVE +1 each), so none may be counted
+    missing, and the period is the least-squares slope of the frames against their ticks."""
+    rng = np.random.default_rng(3)
+    n, t, times = 600, 0.0, []
+    free = 0.0  # when the node next gets the CPU
+    for k in range(n):
+        if rng.random() < 0.03:
+            free = max(free, k * 10_000.0) + rng.uniform(30_000.0, 400_000.0)  # held up
+        t = max(k * 10_000.0, free, t) + rng.uniform(0.0, 3_000.0)
+        free = t
+        times.append(t)
+    lines = [f"({5000.0 + x * 1e-6:.6f}) vcan0 021#{frame_data('L1', k).hex().upper()}\n"
+             for k, x in enumerate(times)]
+    (tmp_path / "can.log").write_text("".join(lines))
+    c = tc.clocks_from_log(tmp_path / "can.log")["L1"]
+    assert (c.frames, c.ticks, c.missing, c.duplicates) == (n, n, 0, 0)
+    want = np.polyfit(np.arange(n), np.round(np.array(times)), 1)[0]
+    assert c.period_us == pytest.approx(want, abs=0.01)
+    assert c.period_us > 10_000.0 and c.jitter_max_us > 30_000.0
 
 
 def test_large_drift_is_followed(tmp_path):
