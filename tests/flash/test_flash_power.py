@@ -10,6 +10,7 @@ import time
 import pytest
 
 from walknet_sim.flash import cli, image
+from walknet_sim.flash import client as flash_client
 from walknet_sim.flash.client import RESTART_WAIT_S, Bus, FlashError, HeartbeatWatch
 
 from flashkit import C, as_flashed, client, flash, lock_out
@@ -135,6 +136,33 @@ def test_lost_session_update_started_again(rig, bus, new_image_file, capsys, how
     assert "attempt 2 of 2" in out
     assert rig.app_region(LEG, len(raw)) == as_flashed(raw)
     assert rig.wait_until(lambda: rig.mode(LEG) == "application")
+
+
+def test_tester_present_keeps_the_session_of_a_slow_tester(rig, bus, new_image_file, capsys):
+    """What walknet-flash write runs beside the update: TesterPresent on its own schedule. The
+    tester is held up for longer than the leg's S3 after block 2 (a loaded host), and again
+    after block 4; the session holds, the update completes in its first attempt."""
+    raw = new_image_file.read_bytes()
+    s3 = C.WN_UDS_S3_MS / 1000
+
+    def after_block(k, done):
+        if k in (2, 4):
+            time.sleep(s3 + 0.4)
+    present = flash_client.TesterPresent(bus).start()
+    try:
+        why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False, after_block=after_block,
+                             attempts=1)
+    finally:
+        present.stop()
+    assert why == "", why
+    assert "lost the session" not in capsys.readouterr().out
+    assert present.sent >= 2 * s3 / present.period - 1
+    assert rig.app_region(LEG, len(raw)) == as_flashed(raw)
+    # on the bus: single frames to the functional id, suppressed positive response, padded
+    tp = [r for r in rig.frames if r.sender == "tester" and r.can_id == C.WN_UDS_FUNCTIONAL_ID]
+    assert tp and all(r.data == bytes([2, 0x3E, 0x80]) + bytes([C.WN_ISOTP_PADDING]) * 5 for r in tp)
+    # and no leg answered them
+    assert not [r for r in rig.frames if r.sender != "tester" and r.data[:3] == bytes([2, 0x7E, 0x00])]
 
 
 def test_lost_session_with_one_attempt_is_a_failure(rig, bus, new_image_file):

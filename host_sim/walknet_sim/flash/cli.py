@@ -20,7 +20,7 @@ import can
 
 from .. import protocol
 from .client import RESTART_WAIT_S, TESTER_MARGIN_S, UPDATE_ATTEMPTS, Bus, FlashError, LegClient, \
-    StandCommander, leg_name, session_lost, version_str
+    StandCommander, TesterPresent, leg_name, session_lost, version_str
 from .contract import constants, image_status_name
 from .image import ImageError, load
 
@@ -126,12 +126,14 @@ def cmd_write(a) -> int:
     results: dict[str, str] = {}
     with Bus(a.interface, a.channel, a.bitrate) as bus:
         stand = StandCommander(bus).start()
+        present = TesterPresent(bus).start()  # the sessions stay open however slowly we go
         print(SAFETY_TEXT.format(period=int(stand.period * 1000)))
         try:
             for leg in a.legs:
                 results[leg] = _write_one(bus, image, leg, progress=not a.no_progress, margin_s=a.timeout_margin,
                                           attempts=a.attempts)
         finally:
+            present.stop()
             stand.stop()
     failed = {leg: why for leg, why in results.items() if why}
     for leg in a.legs:

@@ -50,6 +50,7 @@ HEARTBEAT_WAIT_S = 3.0      # reset, boot check of the image, first heartbeat (i
 TRANSFER_ATTEMPTS = 3       # a TransferData block is sent at most this often when its response is lost
 UPDATE_ATTEMPTS = 2         # walknet-flash write starts a leg's update this often when its session is lost
 RESTART_WAIT_S = 3.0        # before starting again: how long the leg may take to answer (a reset, power)
+TESTER_PRESENT_S = 1.0      # functional TesterPresent this often during an update (the leg's S3 is 5 s)
 
 
 class FlashError(RuntimeError):
@@ -199,6 +200,48 @@ class StandCommander:
             # after a late wake-up (a loaded machine) go on from now: never send the missed
             # frames back to back, which would overrun a leg's 3-frame receive FIFO
             nxt = max(nxt + self.period, time.monotonic())
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join()
+
+
+class TesterPresent:
+    """Keeps every leg's non-default session alive on its own schedule, however slowly the
+    tester's requests go: TesterPresent (0x3E) with suppressPosRspMsgIndicationBit, one single
+    frame to the functional id (WN_UDS_FUNCTIONAL_ID) every `period` s (ISO 14229-2 S3client;
+    default TESTER_PRESENT_S, well under the leg's S3 of 5 s), from start() until stop().
+
+    A leg restarts its S3 timer only when a request has been received whole; a TransferData
+    block of 1 KB is about 150 frames in flow-control rounds of 3, which on a loaded host (an
+    emulated CPU beside other work) took longer than S3, and the leg fell back to its default
+    session in the middle of the block. The functional single frame does not disturb a
+    physical transfer under way (the leg's ISO-TP keeps the two apart, ISO 15765-2), no leg
+    answers it (suppressed), and a leg in its default session ignores it."""
+
+    def __init__(self, bus: Bus, period: Optional[float] = None):
+        c = constants()
+        self.period = TESTER_PRESENT_S if period is None else period
+        self.bus = bus
+        self.sent = 0
+        data = bytes([2, c.WN_UDS_SID_TESTER_PRESENT, c.WN_UDS_SUPPRESS_POSITIVE])
+        self.frame = can.Message(arbitration_id=c.WN_UDS_FUNCTIONAL_ID, is_extended_id=False,
+                                 data=data + bytes([c.WN_ISOTP_PADDING]) * (8 - len(data)))
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="walknet-flash-tester-present", daemon=True)
+
+    def start(self) -> "TesterPresent":
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period):
+            try:
+                self.bus.send(self.frame)
+                self.sent += 1
+            except can.CanError:
+                pass  # a full transmit queue: the next one goes out a period later
 
     def stop(self) -> None:
         self._stop.set()
