@@ -11,6 +11,10 @@
  * There is no plant here: the sensors are an ideal servo (the joint angles of a tick are
  * the targets of the last one, ground contact whenever the leg is in stance), enough to
  * watch the protocol with candump and to drive a leg from a body node on the same bus.
+ * Without TICKS it runs until SIGINT or SIGTERM; either signal (with or without TICKS) ends
+ * it after the current tick, and the frames its socket still holds are read (and counted)
+ * before the counters are printed, so that a test can send frames, wait until they are on
+ * the bus and then stop the node, however slowly the node's ticks came.
  * Exit codes: 0 done, 1 usage, 2 no CAN socket (e.g. a kernel without AF_CAN, errno 97),
  * 3 interface not found or not bindable, 4 the kernel refused the filter.
  */
@@ -19,6 +23,7 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,6 +37,14 @@
 typedef struct {
     int fd;
 } sock_ctx_t;
+
+static volatile sig_atomic_t stop_requested;
+
+static void on_stop(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
 
 static int sock_send(void *ctx, const wn_can_frame_t *f)
 {
@@ -131,7 +144,9 @@ int main(int argc, char **argv)
     sock_ctx_t ctx;
     wn_port_t port;
     struct timespec next;
-    long ticks, k;
+    struct sigaction sa;
+    wn_can_frame_t f;
+    long ticks, k, n;
     int leg, rc, i, filter = 1;
 
     if (argc > 3 && strcmp(argv[argc - 1], "--no-filter") == 0) {
@@ -160,8 +175,13 @@ int main(int argc, char **argv)
         sensors.joint_angle[i] = cfg.geometry.q_rest[i];
     }
     sensors.ground_contact = 1;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop; /* no SA_RESTART: the signal cuts the tick's sleep short */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     clock_gettime(CLOCK_MONOTONIC, &next);
-    for (k = 0; ticks < 0 || k < ticks; k++) {
+    for (k = 0; (ticks < 0 || k < ticks) && !stop_requested; k++) {
         wn_node_poll(&node, &port, &sensors);
         for (i = 0; i < WN_JOINTS; i++) { /* ideal servo */
             sensors.joint_angle[i] = node.out.joint_target[i];
@@ -173,6 +193,11 @@ int main(int argc, char **argv)
             next.tv_sec++;
         }
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+    }
+    /* stopped by a signal: what the socket still holds is read and counted (bounded, in case
+       another node keeps sending), not left unread */
+    for (n = 0; stop_requested && n < 100000L && sock_receive(&ctx, &f) == 1; n++) {
+        (void)wn_node_receive(&node, mono_ms(NULL), &f);
     }
     /* drops in wn_drop_reason_t order: dlc/unknown_id/range/alive/own_id */
     printf("walknet-leg-node %s: %ld ticks, rx ok %u, filtered %u, drops %u/%u/%u/%u/%u, tx errors %u, "
