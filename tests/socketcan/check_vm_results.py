@@ -233,6 +233,39 @@ def test_steps_per_leg_as_in_lockstep(frames, db, walk):
     assert states == {f"HEARTBEAT_{leg}": 2 for leg in LEGS}  # the last heartbeat of each: walking
 
 
+def test_each_node_tick_clock_is_measured(frames, db, walk):
+    """Each node's tick period, phase after L1, jitter and drift from candump.log's kernel
+    stamps (walknet_sim.tickclock), as walk.json keeps them; the same figures again here from
+    the same log; and the simulator's [timing] table of those clocks. If the VM kept time,
+    every leg's period is its 10 ms within the quarter that require_vm_kept_time allows."""
+    from walknet_sim import tickclock
+
+    kept = walk.get("tick_clocks")
+    assert kept and kept["reference"] == "L1", "walk.json has no tick clocks"
+    here = tickclock.tick_clocks(frames, reference="L1", db=db)
+    assert set(kept["nodes"]) == set(tickclock.NODES) == set(here)
+    for node, c in here.items():
+        k = kept["nodes"][node]
+        assert (k["frames"], k["ticks"], k["missing"]) == (c.frames, c.ticks, c.missing), node
+        for f in ("period_us", "phase_us", "jitter_sd_us", "drift_ppm"):
+            assert k[f] == pytest.approx(getattr(c, f), abs=1e-3), (node, f)
+    for leg in LEGS:  # every LEG_STATE of every tick is there (asserted above): no holes
+        c = here[leg]
+        assert (c.frames, c.ticks, c.missing, c.duplicates, c.indexed_by) == (walk["ticks"], walk["ticks"], 0, 0, "counter")
+    print("\n".join(tickclock.format_clocks(here, "L1")))
+    t = walk["timing"]
+    assert "error" not in t, t
+    assert t == tickclock.timing_table(here, seed=t["seed"])
+    assert t["mode"] == "async" and len(t["phase_ms"]) == len(t["drift_ppm"]) == 7 and t["jitter_us"] >= 0
+    for node, ph in zip(tickclock.NODES, t["phase_ms"]):
+        assert 0.0 <= ph < here[node].nominal_us / 1000.0, (node, ph)
+    print(tickclock.timing_toml(t))
+    require_vm_kept_time(walk, db)
+    for leg in LEGS:
+        assert abs(here[leg].period_us - here[leg].nominal_us) <= (STARVED - 1) * here[leg].nominal_us, \
+            f"{leg}: tick period {here[leg].period_us:.1f} us"
+
+
 # --- check 2: CAN_RAW_FILTER from the acceptance list ---------------------------------------
 
 def test_kernel_filter_keeps_unneeded_frames_from_the_node():
@@ -287,6 +320,9 @@ def test_sniff_decoded_the_live_traffic(frames, db):
     lines = (RESULTS / "sniff.txt").read_text().splitlines()
     assert (RESULTS / "sniff.err").read_text().strip().endswith(f"{len(frames)} frames, 0 not decodable")
     assert len(lines) == len(frames)
+    # both listeners were stopped once they had what the kernel handed their sockets
+    walk = load("walk.json")
+    assert walk["delivered_per_listener"] == len(frames), walk["listener_lines"]
     # The same frames, each decoded as the DBC says. Matched by kernel timestamp (the two print
     # it rounded differently: within 2 us) and text, not by position: with two CPUs the kernel
     # can hand two frames sent within microseconds on different CPUs to two sockets in

@@ -33,6 +33,18 @@ def receivers(iface: str = IFACE, table: str = "rcvlist_all") -> int:
     return n
 
 
+def delivered(iface: str = IFACE) -> list[int]:
+    """Frames the kernel has handed each socket that takes every frame on iface: the
+    `matches` column of /proc/net/can/rcvlist_all ("   vcan0  000  00000000  <function>
+    <userdata>  <matches>  raw"), one number per socket."""
+    out = []
+    for line in Path("/proc/net/can/rcvlist_all").read_text().splitlines():
+        f = line.split()
+        if len(f) >= 7 and f[0] == iface and f[5].isdigit():
+            out.append(int(f[5]))
+    return out
+
+
 def softnet() -> dict:
     """The kernel's receive backlog counters summed over the CPUs (/proc/net/softnet_stat, one
     line of hex words per CPU: processed, dropped (backlog full), time_squeeze (the softirq ran

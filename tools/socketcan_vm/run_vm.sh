@@ -16,7 +16,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 die() { echo "socketcan-vm: FAIL: $*" >&2; exit 1; }
 QEMU=${QEMU:-qemu-system-x86_64}
 BUSYBOX=${BUSYBOX:-/bin/busybox}
-VM_TIMEOUT=${VM_TIMEOUT:-420}
+# 900 s: a generous bound, not an expected time (idle about 40 s; loaded runs measured up to
+# 470 s, docs/socketcan.md): a loaded host must make the VM slow, not failed
+VM_TIMEOUT=${VM_TIMEOUT:-900}
 command -v "$QEMU" >/dev/null || die "no $QEMU (Debian: apt-get install qemu-system-x86; tools/setup-debian.sh does)"
 # grep without -q reads the whole list: with -q it can exit at "insmod" while busybox still
 # writes, and under pipefail busybox's SIGPIPE failed this check about 1 time in 10.
@@ -75,4 +77,5 @@ if [ "$status" != ok ]; then
   die "VM checks: $status"
 fi
 cp "$res/candump.log" "$work/candump.log"
+cat "$res/clocks.txt" 2>/dev/null || true  # each node's tick clock in the VM (check 1's candump.log)
 echo "socketcan-vm: VM done in $wall s wall ($accel); results in $res, log of check 1 in $work/candump.log"

@@ -6,8 +6,10 @@ body node on vcan0, logged by candump -L and decoded live by walknet-sim sniff.
 The body node here sends BODY_COMMAND (walk, speed) at its DBC cycle time (20 ms) from
 time.monotonic(), as a body computer would; the legs run their own 10 ms clocks. Writes
 RESULTS/candump.log, sniff.txt, sniff.err and walk.json (what was run, the nodes' counter
-lines, the kernel's receive backlog counters over the legs' run). The assertions are made on
-the host (tests/socketcan/check_vm_results.py).
+lines, the kernel's receive backlog counters over the legs' run, each node's tick clock from
+candump.log's kernel stamps: period, phase after L1, jitter, drift (walknet_sim.tickclock),
+and the simulator's [timing] table of those clocks), and clocks.txt (the same clocks as text,
+which run_vm.sh prints). The assertions are made on the host (tests/socketcan/check_vm_results.py).
 """
 from __future__ import annotations
 
@@ -24,14 +26,30 @@ _T_START = time.monotonic()
 _RES = Path(os.environ.get("RESULTS", "/dev/shm/results"))
 _IFACE = os.environ.get("WALKNET_CAN_IFACE", "vcan0")
 CANDUMP = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", _IFACE], stdout=open(_RES / "candump.log", "w"))
+# The sniffer runs until it is told to stop (SIGINT, when it has printed every frame the kernel
+# gave it), unbuffered so that its lines can be counted: a stop after "2 s without a frame"
+# would end it early whenever the loaded VM held every process for 2 s.
 SNIFF = subprocess.Popen([str(Path(os.environ["WALKNET_ROOT"]) / ".venv" / "bin" / "walknet-sim"), "sniff",
-                          "--interface", "socketcan", "--channel", _IFACE, "--timeout", "2"],
-                         stdout=open(_RES / "sniff.txt", "w"), stderr=open(_RES / "sniff.err", "w"))
+                          "--interface", "socketcan", "--channel", _IFACE],
+                         stdout=open(_RES / "sniff.txt", "w"), stderr=open(_RES / "sniff.err", "w"),
+                         env={**os.environ, "PYTHONUNBUFFERED": "1"})
 
 from walknet_sim.bus import BodyNode  # noqa: E402
+from walknet_sim import tickclock  # noqa: E402
 from walknet_sim.firmware import LEGS  # noqa: E402
 
 import guest_common as g  # noqa: E402
+
+
+def wait_lines(path: Path, n: int, timeout_s: float) -> int:
+    """Until the file has n lines or timeout_s passed; the lines it has."""
+    t0 = time.monotonic()
+    while True:
+        with open(path, "rb") as f:
+            have = f.read().count(b"\n")
+        if have >= n or time.monotonic() - t0 > timeout_s:
+            return have
+        time.sleep(0.1)
 
 
 def main() -> int:
@@ -59,26 +77,40 @@ def main() -> int:
         time.sleep(max(0.0, nxt - time.monotonic()))
     t_end = time.monotonic()
     nodes = {leg: g.finish(p) for leg, p in legs.items()}
-    # The sniffer stops 2 s after the last frame and says how many it saw; candump, which may
-    # still be reading its backlog in a starved VM, is stopped only when it has logged as many
-    # (a SIGINT drops what its socket still holds).
-    sniff_rc = sniff.wait(120)
-    n = int((g.RESULTS / "sniff.err").read_text().split()[0])
+    body.bus.shutdown()
+    # Every sender has stopped: the kernel's count of frames handed to each listener socket is
+    # final. candump and the sniffer, which may still be reading their backlog in a starved VM,
+    # are stopped only when each has written that many lines (a SIGINT drops what a socket
+    # still holds), or after a generous bound.
     t0 = time.monotonic()
-    while time.monotonic() - t0 < 60:
-        with open(g.RESULTS / "candump.log") as f:
-            if sum(1 for _ in f) >= n:
-                break
-        time.sleep(0.1)
+    delivered = -1
+    while delivered != (now := max(g.delivered(), default=0)) and time.monotonic() - t0 < 240.0:
+        delivered = now  # again if the backlog delivered more meanwhile
+        lines = {name: wait_lines(g.RESULTS / name, delivered, 240.0) for name in ("candump.log", "sniff.txt")}
+    wait_s = time.monotonic() - t0
+    sniff.send_signal(signal.SIGINT)
+    sniff_rc = sniff.wait(120)
     candump.send_signal(signal.SIGINT)
     candump.wait(10)
-    body.bus.shutdown()
     net1 = g.softnet()
+    # each node's tick clock as the kernel's stamps in candump.log show it (walknet_sim.tickclock)
+    clocks = tickclock.clocks_from_log(g.RESULTS / "candump.log", reference="L1")
+    try:
+        timing = tickclock.timing_table(clocks, seed=1)
+        toml = tickclock.timing_toml(timing)
+    except ValueError as e:  # a node without frames: the host's test says which
+        timing, toml = {"error": str(e)}, f"no [timing] table: {e}\n"
+    text = "\n".join(tickclock.format_clocks(clocks, "L1")) + "\n" + toml
+    (g.RESULTS / "clocks.txt").write_text(text)
+    print(text, end="")
     g.write("walk.json", {"speed_mps": args.speed, "ticks": args.ticks, "body_commands_sent": sent,
                           "nodes": nodes, "candump_rc": candump.returncode, "sniff_rc": sniff_rc,
                           "listeners_up_s": round(listeners_s, 3), "legs_run_s": round(t_end - t_legs, 3),
+                          "delivered_per_listener": delivered, "listener_lines": lines,
+                          "listeners_done_after_s": round(wait_s, 3),
                           "check_s": round(time.monotonic() - t_start, 3),
-                          "softnet": {k: net1[k] - net0[k] for k in net0}})
+                          "softnet": {k: net1[k] - net0[k] for k in net0},
+                          "tick_clocks": tickclock.as_dict(clocks, "L1"), "timing": timing})
     print(f"walk check: {sent} body commands, legs ran {t_end - t_legs:.2f} s")
     return 0
 
