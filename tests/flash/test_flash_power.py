@@ -165,6 +165,28 @@ def test_tester_present_keeps_the_session_of_a_slow_tester(rig, bus, new_image_f
     assert not [r for r in rig.frames if r.sender != "tester" and r.data[:3] == bytes([2, 0x7E, 0x00])]
 
 
+def test_no_answer_before_the_erase_is_started_again(rig, bus, new_image_file, capsys):
+    """The leg's answer to the first identity read is lost (a leg, or a loaded tester, too
+    slow for P2): nothing is erased yet, so walknet-flash starts again from the identity check
+    and the update completes; a refusal before the erase stays final (the lock-out test)."""
+    raw = new_image_file.read_bytes()
+    resp = C.WN_UDS_RESP_BASE + 5  # R2
+    dropped = []
+
+    def drop(name, can_id, data):
+        if name == LEG and can_id == resp and not dropped:
+            dropped.append(data)
+            return True
+        return False
+    rig.drop_tx = drop
+    why = cli._write_one(bus, image.load(new_image_file), LEG, progress=False)
+    out = capsys.readouterr().out
+    assert dropped and why == "", why
+    assert f"{LEG}: the leg did not answer in time (read 0xFD00: no response (timeout)); nothing is erased" in out
+    assert "attempt 2 of 2" in out
+    assert rig.app_region(LEG, len(raw)) == as_flashed(raw)
+
+
 def test_lost_session_with_one_attempt_is_a_failure(rig, bus, new_image_file):
     """--attempts 1: the same reset ends the leg's update with the step and the NRC; the leg
     stays in its bootloader with its image invalid (the next write completes it)."""

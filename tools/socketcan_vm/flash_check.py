@@ -38,9 +38,13 @@ def main() -> int:
         configs = {leg: rig.config_page(leg) for leg in protocol.LEGS}
         t0 = time.monotonic()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-            # emulated CPU: wider waits than on a real tester (P2, P2*, N_Bs, N_Cr + 2 s)
+            # emulated CPU beside other work: wider waits than on a real tester (P2, P2*, N_Bs,
+            # N_Cr + 5 s), and attempts enough for a leg (a thread of this same starved process)
+            # that answers too late: measured at a load average of 11 to 13, five of six legs
+            # failed with "no response" after 2 s margins and 2 attempts
             rc = cli.main(["write", str(path), "--legs", "all", "--interface", "socketcan",
-                           "--channel", CHANNEL, "--no-progress", "--timeout-margin", "2.0"])
+                           "--channel", CHANNEL, "--no-progress", "--timeout-margin", "5.0",
+                           "--attempts", "4"])
         seconds = time.monotonic() - t0
         time.sleep(0.3)
         legs = {leg: {"region_ok": rig.app_region(leg, len(want)) == want,

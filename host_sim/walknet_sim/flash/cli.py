@@ -20,7 +20,7 @@ import can
 
 from .. import protocol
 from .client import RESTART_WAIT_S, TESTER_MARGIN_S, UPDATE_ATTEMPTS, Bus, FlashError, LegClient, \
-    StandCommander, TesterPresent, leg_name, session_lost, version_str
+    StandCommander, TesterPresent, leg_name, no_answer_before_erase, session_lost, version_str
 from .contract import constants, image_status_name
 from .image import ImageError, load
 
@@ -63,8 +63,9 @@ def _parser() -> argparse.ArgumentParser:
                          "for the tester's own latency "
                          "(slow adapters, an emulated bus; default: %(default)s)")
     pw.add_argument("--attempts", type=_attempts, default=UPDATE_ATTEMPTS,
-                    help="attempts per leg: a leg that loses its session half-way (its 5 s S3 timer "
-                         "ran out, it was reset or powered again) is updated again from the start; "
+                    help="attempts per leg: a leg that loses its session half-way (it was reset or "
+                         "powered again, its 5 s S3 timer ran out), or does not answer in time before "
+                         "anything is erased, is updated again from the start; "
                          "1 = report it failed at once (default: %(default)s)")
     return ap
 
@@ -164,12 +165,18 @@ def _write_one(bus: Bus, image, leg: str, progress: bool, after_block=None,
                 lc.update(image, leg, after_block=after_block, progress=bar)
             break
         except FlashError as e:
-            if attempt == attempts or not session_lost(e):
+            lost, silent = session_lost(e), no_answer_before_erase(e)
+            if attempt == attempts or not (lost or silent):
                 return str(e) + (f" (attempt {attempt} of {attempts})" if attempt > 1 else "")
-            print(f"  {leg}: the leg lost the session ({e}); its image is erased, so the update "
-                  f"starts again (attempt {attempt + 1} of {attempts})", flush=True)
-            if not _answers(bus, node, margin_s):
-                return f"{e}; the leg did not answer again within {RESTART_WAIT_S:g} s"
+            if lost:
+                print(f"  {leg}: the leg lost the session ({e}); its image is erased, so the update "
+                      f"starts again (attempt {attempt + 1} of {attempts})", flush=True)
+            else:
+                print(f"  {leg}: the leg did not answer in time ({e}); nothing is erased, so the update "
+                      f"starts again (attempt {attempt + 1} of {attempts})", flush=True)
+            wait_s = _restart_wait_s(margin_s)
+            if not _answers(bus, node, margin_s, wait_s):
+                return f"{e}; the leg did not answer again within {wait_s:g} s"
         finally:
             if bar is not None:
                 bar.close()
@@ -177,10 +184,16 @@ def _write_one(bus: Bus, image, leg: str, progress: bool, after_block=None,
     return ""
 
 
-def _answers(bus: Bus, node: int, margin_s: float) -> bool:
-    """Wait up to RESTART_WAIT_S for the leg to answer a read of its node id (a leg that was
-    reset or powered again needs its bootloader's start)."""
-    deadline = time.monotonic() + RESTART_WAIT_S
+def _restart_wait_s(margin_s: float) -> float:
+    """RESTART_WAIT_S, and longer for a tester that asked for a wider margin (a slow host):
+    two of its reads' P2 + margin more."""
+    return RESTART_WAIT_S + 2 * max(0.0, margin_s - TESTER_MARGIN_S)
+
+
+def _answers(bus: Bus, node: int, margin_s: float, wait_s: float = RESTART_WAIT_S) -> bool:
+    """Wait up to wait_s for the leg to answer a read of its node id (a leg that was reset or
+    powered again needs its bootloader's start)."""
+    deadline = time.monotonic() + wait_s
     while True:
         try:
             with LegClient(bus, node, margin_s=margin_s) as lc:

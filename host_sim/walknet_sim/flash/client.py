@@ -62,6 +62,8 @@ class FlashError(RuntimeError):
         # set by LegClient.update: the programming session was open, and its image erased,
         # when this happened (only such an update can be lost half-way and started again)
         self.after_erase = False
+        # set by LegClient.update: this happened before the erase began (nothing erased yet)
+        self.before_erase = False
 
 
 def session_lost(e: FlashError) -> bool:
@@ -77,6 +79,14 @@ def session_lost(e: FlashError) -> bool:
     lost = {c.WN_UDS_NRC_NOT_SUPPORTED_IN_SESSION, c.WN_UDS_NRC_SUBFUNCTION_NOT_SUPPORTED_IN_SESSION,
             c.WN_UDS_NRC_REQUEST_SEQUENCE_ERROR, c.WN_UDS_NRC_SECURITY_ACCESS_DENIED}
     return e.after_erase and (e.timeout or e.nrc in lost)
+
+
+def no_answer_before_erase(e: FlashError) -> bool:
+    """Did the leg just not answer in time before anything was erased (identity, session,
+    security)? A slow leg, or a loaded tester that read its answer too late: nothing has
+    changed on the leg, so the update can start again from the identity check. A refusal
+    (an NRC) before the erase stays final."""
+    return e.before_erase and e.timeout
 
 
 class _Raw(udsoncan.DidCodec):
@@ -438,8 +448,12 @@ class LegClient:
         """The whole sequence for one leg; returns the application version it reports after.
         A FlashError from it says with after_erase whether the leg's image was already erased
         (session_lost() tells whether starting again can help)."""
-        self.check_identity(image)
-        self.programming_session()
+        try:
+            self.check_identity(image)
+            self.programming_session()
+        except FlashError as e:
+            e.before_erase = True
+            raise
         erasing = False
         try:
             self.unlock()
@@ -448,6 +462,7 @@ class LegClient:
         except FlashError as e:
             # No answer to the erase: it may have begun (a power cut in it, a leg reset in it).
             e.after_erase = erasing and e.timeout
+            e.before_erase = not erasing
             # Refused before anything was erased (security, node, hardware, length): reset the
             # leg, so that its application, still valid, runs and holds the joints again.
             if e.nrc is not None:
