@@ -194,10 +194,42 @@ def ideal_servo_steps(ticks: int, speed: float) -> dict[str, int]:
     return {leg: onsets(swing[leg]) for leg in LEGS}
 
 
+STALE_SHARE = 0.10
+"""The stance speed is asserted if the legs went without a fresh BODY_COMMAND for at most this
+share of the body node's run."""
+
+
+def body_timeout_s() -> float:
+    """WN_NODE_BODY_TIMEOUT_MS of firmware/include/walknet/node.h: a leg that has not heard
+    BODY_COMMAND for this long stands (walk = 0)."""
+    m = re.search(r"#define WN_NODE_BODY_TIMEOUT_MS (\d+)u?", (paths.ROOT / "firmware" / "include" / "walknet" /
+                                                              "node.h").read_text())
+    assert m, "WN_NODE_BODY_TIMEOUT_MS not found in node.h"
+    return int(m.group(1)) / 1000.0
+
+
+def require_body_command_on_time(frames):
+    """The stance speed is the commanded one only while the legs hear BODY_COMMAND: a leg that
+    has not heard it for 100 ms stands, and walks on when it comes again. The body node is
+    Python: a starved VM runs it late (measured at a load average of 11 to 13: 125 commands in
+    20 s instead of 1000, no fresh one for 35 % of the time, and a stance speed of 0.110 m/s for
+    0.12 commanded). So the speed is asserted only if the legs were without a fresh command for
+    at most STALE_SHARE of the body's run; otherwise skipped with the figure."""
+    t = np.array([m.timestamp for m in frames if m.arbitration_id == protocol.can_id(protocol.FN_BODY_COMMAND, "BODY")])
+    if len(t) < 2:
+        pytest.fail(f"{len(t)} BODY_COMMAND frames in candump.log")
+    share = float(np.sum(np.maximum(0.0, np.diff(t) - body_timeout_s())) / (t[-1] - t[0]))
+    if share > STALE_SHARE:
+        pytest.skip(f"VM starved by the host: no fresh BODY_COMMAND for {100 * share:.0f} % of the body's run "
+                    f"({len(t)} commands in {t[-1] - t[0]:.1f} s; see docs/socketcan.md)")
+
+
 def test_the_legs_walk_at_the_commanded_speed(frames, db, walk):
     """SWING toggles, and in stance each foot moves back by the commanded speed per control
-    tick (ideal servo: FOOT_X of consecutive frames), which holds however the VM was scheduled."""
+    tick (ideal servo: FOOT_X of consecutive frames), which holds however the legs' own ticks
+    were scheduled, if the body node's commands came on time (require_body_command_on_time)."""
     cycle_s = db.get_message_by_name("LEG_STATE_L1").cycle_time / 1000.0
+    speeds = {}
     for leg in LEGS:
         fid = protocol.leg_state_id(leg)
         sig = [db.decode_message(fid, m.data, decode_choices=False) for m in frames if m.arbitration_id == fid]
@@ -206,8 +238,11 @@ def test_the_legs_walk_at_the_commanded_speed(frames, db, walk):
         v = [(a["FOOT_X"] - b["FOOT_X"]) / cycle_s for a, b in zip(sig, sig[1:])
              if not a["SWING"] and not b["SWING"] and a["GROUND_CONTACT"] and b["GROUND_CONTACT"]]
         assert len(v) > walk["ticks"] // 3, f"{leg}: {len(v)} stance ticks"
+        speeds[leg] = float(np.median(v))
+    require_body_command_on_time(frames)
+    for leg, v in speeds.items():
         # FOOT_X has 0.1 mm resolution: 0.01 m/s per tick; the median must be the command
-        assert abs(float(np.median(v)) - walk["speed_mps"]) <= 0.005, f"{leg}: stance speed {np.median(v):.4f}"
+        assert abs(v - walk["speed_mps"]) <= 0.005, f"{leg}: stance speed {v:.4f}"
 
 
 def test_steps_per_leg_as_in_lockstep(frames, db, walk):
