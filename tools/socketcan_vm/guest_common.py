@@ -56,7 +56,7 @@ def softnet() -> dict:
 
 def wait_receivers(count: int, timeout_s: float = 240.0, iface: str = IFACE) -> float:
     # 240 s: with four busy processes on the host's two cores the sniffer's imports under
-    # emulation took more than 120 s (measured); the VM's own limit is 420 s.
+    # emulation took more than 120 s (measured); the VM's own limit is 1800 s.
     t0 = time.monotonic()
     while receivers(iface) < count:
         if time.monotonic() - t0 > timeout_s:
