@@ -16,9 +16,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 die() { echo "socketcan-vm: FAIL: $*" >&2; exit 1; }
 QEMU=${QEMU:-qemu-system-x86_64}
 BUSYBOX=${BUSYBOX:-/bin/busybox}
-# 1800 s: a bound for a hung VM, not an expected time (docs/socketcan.md, "Measured": about
-# 40 s on an idle host; at a load average of 10 to 14 on two cores the checks had not finished
-# after 900 s): a loaded host must make the VM slow, not failed
+# 1800 s: a bound for a hung VM, not an expected time (docs/socketcan.md, "Measured": 136 s
+# on an idle host; at a load average of 10 to 14 on two cores the checks had not finished
+# after 900 s, and one run took 1618 s): a loaded host must make the VM slow, not failed
 VM_TIMEOUT=${VM_TIMEOUT:-1800}
 command -v "$QEMU" >/dev/null || die "no $QEMU (Debian: apt-get install qemu-system-x86; tools/setup-debian.sh does)"
 # grep without -q reads the whole list: with -q it can exit at "insmod" while busybox still
