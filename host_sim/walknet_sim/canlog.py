@@ -25,7 +25,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from . import analysis, protocol
+from . import analysis, protocol, tickclock
 from .analysis import GaitSeries, TIME_DECIMALS
 from .errors import InputError
 from .recorder import LEGS
@@ -463,6 +463,8 @@ def analyze_run(run_dir: str | Path, dbc_path=None, pos_tol_m: float = POS_TOL_M
         raise LogError(f"{log_path}: no LEG_STATE frame among its {len(frames)} frames "
                        "(not a log of the walking legs)") from None
     report: dict[str, Any] = {"run_dir": str(d), "can_metrics": metrics_from_log(log)}
+    # each node's tick period, phase (after L1), jitter and drift from the frames' stamps
+    report["tick_clocks"] = tickclock.as_dict(tickclock.tick_clocks(read_log(d / "can.log")[0], db=load_dbc(dbc_path)))
     trace_path = d / "trace.csv"
     if not trace_path.exists():
         report.update(agree=None, comparison=None, trace_metrics=None)
@@ -506,6 +508,10 @@ def format_report(report: dict, verbose: bool = False) -> str:
                f"{_fmt(m['mean_stance_duration_s'])} s, duty {_fmt(m['mean_duty_factor'])}")
     out.append("  gait " + " ".join(f"{k}={v:.3f}" for k, v in m["gait_fractions"].items())
                + f", tripod coordination strength {_fmt(m['tripod_coordination_strength'])}")
+    if report.get("tick_clocks"):
+        tcl = report["tick_clocks"]
+        out += tickclock.format_clocks({n: tickclock.NodeClock(**c) for n, c in tcl["nodes"].items()},
+                                       tcl["reference"])
     cmp = report.get("comparison")
     if cmp is None:
         out.append("no trace.csv: nothing to compare")

@@ -16,7 +16,10 @@ here=$(cd "$(dirname "$0")" && pwd)
 die() { echo "socketcan-vm: FAIL: $*" >&2; exit 1; }
 QEMU=${QEMU:-qemu-system-x86_64}
 BUSYBOX=${BUSYBOX:-/bin/busybox}
-VM_TIMEOUT=${VM_TIMEOUT:-420}
+# 1800 s: a bound for a hung VM, not an expected time (docs/socketcan.md, "Measured": 136 s
+# on an idle host; at a load average of 10 to 14 on two cores the checks had not finished
+# after 900 s, and one run took 1618 s): a loaded host must make the VM slow, not failed
+VM_TIMEOUT=${VM_TIMEOUT:-1800}
 command -v "$QEMU" >/dev/null || die "no $QEMU (Debian: apt-get install qemu-system-x86; tools/setup-debian.sh does)"
 # grep without -q reads the whole list: with -q it can exit at "insmod" while busybox still
 # writes, and under pipefail busybox's SIGPIPE failed this check about 1 time in 10.
@@ -75,4 +78,5 @@ if [ "$status" != ok ]; then
   die "VM checks: $status"
 fi
 cp "$res/candump.log" "$work/candump.log"
+cat "$res/clocks.txt" 2>/dev/null || true  # each node's tick clock in the VM (check 1's candump.log)
 echo "socketcan-vm: VM done in $wall s wall ($accel); results in $res, log of check 1 in $work/candump.log"
