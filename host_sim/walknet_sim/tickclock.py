@@ -13,9 +13,10 @@ R3 BODY:
   duplicates     frames that fell on a tick that already had one (0 when the counter is used).
   period_us      the node's tick period in microseconds: the least-squares slope of its
                  frames' times against their tick index.
-  drift_ppm      (period_us / nominal - 1) * 1e6, the nominal period being the DBC's cycle
+  drift_ppm      (nominal / period_us - 1) * 1e6, the nominal period being the DBC's cycle
                  time (10 000 us for a leg, 20 000 us for the body). Positive: the node's
-                 clock runs slow (its ticks come further apart than nominal). It is drift
+                 clock runs fast (its ticks come closer together than nominal), the sign of
+                 the simulator's [timing] drift_ppm (timing.py). It is drift
                  against the clock that stamped the log (the simulation's time, the kernel's
                  or an adapter's), which has its own error.
   phase_us       where the node's ticks fall within its period, relative to the reference
@@ -224,7 +225,7 @@ def _one(msg: _Msg, times: list[float], data: list[bytes], use_counter: bool) ->
         return out
     a, p = _fit(k.astype(np.float64), t_us)
     r = t_us - (a + p * k)
-    out.update(t0_s=t_first + a / 1e6, period_us=p, drift_ppm=(p / msg.nominal_us - 1.0) * 1e6,
+    out.update(t0_s=t_first + a / 1e6, period_us=p, drift_ppm=(msg.nominal_us / p - 1.0) * 1e6,
                jitter_sd_us=float(np.std(r)), jitter_max_us=float(np.max(np.abs(r))))
     return out
 
@@ -319,8 +320,11 @@ def timing_table(clocks: dict[str, NodeClock], seed: int = 1) -> dict[str, Any]:
                                                       `reference` was), each in [0, nominal
                                                       period): 10 ms for a leg, 20 for the body
         drift_ppm = [seven values]                    the drifts above
-        jitter_us = X                                 one figure for every node: the root
-                                                      mean square of the seven jitter_sd_us
+        jitter_us = X                                 one figure for every node: the
+                                                      simulator's jitter is uniform in
+                                                      [0, X], whose sd is X / sqrt(12), so
+                                                      X = sqrt(12) x the root mean square
+                                                      of the seven jitter_sd_us
 
     Raises ValueError when a node is missing or has too few frames for a line."""
     bad = [n for n in NODES if n not in clocks or clocks[n].period_us is None or clocks[n].phase_us is None]
@@ -335,7 +339,7 @@ def timing_table(clocks: dict[str, NodeClock], seed: int = 1) -> dict[str, Any]:
     sd = [clocks[n].jitter_sd_us for n in NODES]
     return {"mode": "async", "seed": int(seed), "phase_ms": phase,
             "drift_ppm": [round(clocks[n].drift_ppm, 1) for n in NODES],
-            "jitter_us": round(math.sqrt(sum(x * x for x in sd) / len(sd)), 1)}
+            "jitter_us": round(math.sqrt(12.0 * sum(x * x for x in sd) / len(sd)), 1)}
 
 
 def timing_toml(table: dict[str, Any]) -> str:

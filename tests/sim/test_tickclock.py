@@ -36,7 +36,7 @@ def synthetic_log(path, clocks: dict, n_ticks: int, t_start: float = 1000.0, see
     rng = np.random.default_rng(seed)
     lines, noise = [], {}
     for node, (drift, phase, sd) in clocks.items():
-        period = NOMINAL[node] * (1 + drift * 1e-6)
+        period = NOMINAL[node] / (1 + drift * 1e-6)  # drift > 0: the clock runs fast (timing.py)
         n = n_ticks if node != "BODY" else n_ticks // 2
         e = rng.normal(0.0, sd, n) if sd else np.zeros(n)
         for k, us in (late or {}).get(node, {}).items():
@@ -61,7 +61,7 @@ CLOCKS = {"L1": (0.0, 1234.0, 20.0), "L2": (35.0, 5678.0, 20.0), "L3": (-80.0, 9
 
 
 def period_of(node: str) -> float:
-    return NOMINAL[node] * (1 + CLOCKS[node][0] * 1e-6)
+    return NOMINAL[node] / (1 + CLOCKS[node][0] * 1e-6)
 
 
 def test_periods_phases_and_jitter_of_known_clocks(tmp_path):
@@ -196,7 +196,7 @@ def test_timing_table_is_the_scenario_table(tmp_path):
     for node, ph, drift in zip(tc.NODES, table["phase_ms"], table["drift_ppm"]):
         assert 0.0 <= ph < NOMINAL[node] / 1000.0
         assert drift == pytest.approx(CLOCKS[node][0], abs=1.5)
-    assert table["jitter_us"] == pytest.approx(20.0, rel=0.1)
+    assert table["jitter_us"] == pytest.approx(20.0 * 12 ** 0.5, rel=0.1)  # uniform [0, X]: sd X / sqrt(12)
     text = tc.timing_toml(table)
     assert tomllib.loads(text) == {"timing": table}
     del clocks["BODY"]
@@ -214,7 +214,7 @@ def test_a_phase_just_below_the_period_does_not_round_to_it():
 @pytest.fixture(scope="module")
 def lockstep_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("tickclock") / "run"
-    p = subprocess.run([sys.executable, "-m", "walknet_sim.cli", "run", "--duration", "2", "--no-pictures",
+    p = subprocess.run([sys.executable, "-m", "walknet_sim.cli", "run", "--duration", "2", "--timing", "lockstep", "--no-pictures",
                         "--no-progress", "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     return out
@@ -245,3 +245,21 @@ def test_analyze_prints_the_tick_clocks(lockstep_run):
     assert len(lines) == 7
     assert all("phase   0.000" in ln and "drift     +0.0" in ln for ln in lines), lines
     assert sum("period  10000.00" in ln for ln in lines) == 6
+
+
+def test_the_simulators_clocks_come_back_from_its_can_log(tmp_path):
+    """Round trip: an asynchronous run with given clocks, its can.log alone, the [timing] table
+    of tickclock, and the same clocks (phases shifted by the same frame time for every leg)."""
+    from walknet_sim import scenario
+    from walknet_sim.simulation import run_scenario
+
+    given = {"mode": "async", "seed": 3, "phase_ms": [0.0, 1.5, 3.0, 4.5, 6.0, 7.5, 9.0],
+             "drift_ppm": [300.0, -300.0, 0.0, 150.0, -150.0, 0.0, 0.0], "jitter_us": 400.0}
+    run_scenario(scenario.from_dict({"duration_s": 4.0, "output": {"video": False}, "timing": given}),
+                 tmp_path / "run", pictures=False)
+    table = tc.timing_table(tc.clocks_from_log(tmp_path / "run" / "can.log"), seed=3)
+    for i, node in enumerate(tc.NODES[:6]):
+        assert table["drift_ppm"][i] == pytest.approx(given["drift_ppm"][i], abs=15.0), node
+        assert table["phase_ms"][i] == pytest.approx(given["phase_ms"][i], abs=0.35), node
+    assert table["jitter_us"] == pytest.approx(400.0, rel=0.25)
+    assert scenario.from_dict({"timing": table}).timing.mode == "async"  # a table the simulator takes
