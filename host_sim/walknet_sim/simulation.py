@@ -147,15 +147,32 @@ class _TraceRows:
         return np.concatenate(self.blocks)
 
 
-def _plant_stepper(plant: Plant, queued: collections.deque, in_force: np.ndarray, targets: np.ndarray,
-                   windows: list, held: dict) -> Callable[[int], None]:
-    """advance_plant(t_us) of the asynchronous loops: every physics step that ends at or
-    before t_us, each with the targets in force at its start (a leg's new targets count from
-    its tick on: `queued` holds (from us, leg, targets) in time order; a perturbation window
-    holds a leg's servos where the leg is)."""
-    step_us = plant.step_us
+class _AsyncServos:
+    """The joint targets of an asynchronous run, shared by its loops: what each leg's latest
+    tick commanded, when that takes effect (a leg's new targets count from its tick on), and
+    the perturbation windows that hold a leg's servos where the leg is."""
 
-    def advance_plant(t_us: int) -> None:
+    def __init__(self, plant: Plant, perturbations):
+        self.plant = plant
+        self.in_force = np.array(plant.targets)    # per leg, the command of its latest tick so far
+        self.targets = self.in_force.copy()        # what the servos get (a held leg: where it is)
+        self.commanded = self.in_force.copy()      # the latest command of each leg (the trace)
+        self.queued: collections.deque = collections.deque()  # (from us, leg, targets), in time order
+        self.windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
+                        for p in perturbations]
+        self.held: dict[int, np.ndarray] = {}
+
+    def command(self, t_us: int, leg: int, q) -> None:
+        """leg's tick at t_us commanded q (rad): clipped, in force from t_us on."""
+        cmd = self.plant.clip_targets(leg, q)
+        self.commanded[leg] = cmd
+        self.queued.append((t_us, leg, cmd))
+
+    def advance(self, t_us: int) -> None:
+        """Every physics step that ends at or before t_us, each with the targets in force at
+        its start."""
+        plant, queued, held, targets, in_force = self.plant, self.queued, self.held, self.targets, self.in_force
+        step_us = plant.step_us
         while (plant.steps + 1) * step_us <= t_us:
             s_us = plant.steps * step_us
             while queued and queued[0][0] <= s_us:
@@ -163,8 +180,8 @@ def _plant_stepper(plant: Plant, queued: collections.deque, in_force: np.ndarray
                 in_force[i] = cmd
                 if i not in held:
                     targets[i] = cmd
-            if windows:
-                hold = {i for i, t0, t1 in windows if t0 <= s_us < t1}
+            if self.windows:
+                hold = {i for i, t0, t1 in self.windows if t0 <= s_us < t1}
                 for i in hold:
                     if i not in held:  # the servos hold where the leg is
                         held[i] = plant.exact_leg_angles(i)
@@ -174,7 +191,12 @@ def _plant_stepper(plant: Plant, queued: collections.deque, in_force: np.ndarray
                     targets[i] = in_force[i]
             plant.step_one(targets.ravel())
 
-    return advance_plant
+    def traced(self) -> np.ndarray:
+        """The targets the trace shows: the commands, a held leg where it is held."""
+        tq = self.commanded.copy()
+        for i, v in self.held.items():
+            tq[i] = v
+        return tq
 
 
 class Run:
@@ -325,14 +347,7 @@ class Run:
         nodebuses = [net.nodes[leg] for leg in LEGS]
         body = net.body
         o_targets = self.fw.out_fields["joint_target"]
-        # the joint targets: in force (per physics step), commanded (the trace), queued
-        in_force = np.array(plant.targets)   # per leg, the command of its latest tick so far
-        targets = in_force.copy()             # what the servos get (a held leg: where it is)
-        commanded = in_force.copy()
-        queued: collections.deque = collections.deque()  # (from us, leg, targets), in time order
-        windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
-                   for p in sc.perturbation]
-        held: dict[int, np.ndarray] = {}
+        servos = _AsyncServos(plant, sc.perturbation)
         silenced = net.silenced
         events = timing.EventQueue()
         BODY_EVENT, SAMPLE = 6, 7
@@ -349,7 +364,7 @@ class Run:
         gc_was_enabled = gc.isenabled()
         gc.disable()
 
-        advance_plant = _plant_stepper(plant, queued, in_force, targets, windows, held)
+        advance_plant = servos.advance
 
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
             rows = _TraceRows(trace, self.fw.out_fields)
@@ -369,10 +384,7 @@ class Run:
                         q, contact = plant.read_leg(what)
                         q0, q1, q2 = (q * 65536.0).tolist()  # the sensors' Q16, rounded as lockstep's
                         nb.step_q16(ms, round(q0), round(q1), round(q2), 1 if contact else 0)
-                        out = nb.out
-                        cmd = plant.clip_targets(what, [w / 65536.0 for w in out[o_targets]])
-                        commanded[what] = cmd
-                        queued.append((t, what, cmd))
+                        servos.command(t, what, [w / 65536.0 for w in nb.out[o_targets]])
                         if what in silenced:
                             nb.pending = []
                         else:
@@ -389,11 +401,8 @@ class Run:
                         if hooks_tick is not None:
                             hooks_tick(k * self.period_ms, arbiter)
                         plant.sense()
-                        tq = commanded.copy()
-                        for i, v in held.items():
-                            tq[i] = v
                         rows.add(k * self.period_s, np.array([nb.out for nb in nodebuses], dtype=np.float64),
-                                 plant.body_pose(), plant.joint_angles(), tq)
+                                 plant.body_pose(), plant.joint_angles(), servos.traced())
                         sniffer.poll(None)
                         if self.on_sample is not None:
                             self.on_sample(k)
@@ -417,7 +426,7 @@ class Run:
                 self.ticks_done = plant.steps * step_us // period_us  # the time the physics reached
                 rows.flush()
                 sniffer.poll(None)
-                if arbiter is not None and hasattr(arbiter, "finish_stats"):
+                if arbiter is not None:
                     arbiter.finish_stats()
                 net.close()
                 if self.faults is not None:
@@ -445,13 +454,7 @@ class Run:
         net.start_async()
         wire_to = net.wire_to
         o_targets = self.fw.out_fields["joint_target"]
-        in_force = np.array(plant.targets)
-        targets = in_force.copy()
-        commanded = in_force.copy()
-        queued: collections.deque = collections.deque()
-        windows = [(LEGS.index(p.leg), int(round(p.t_s * 1e6)), int(round((p.t_s + p.duration_s) * 1e6)))
-                   for p in sc.perturbation]
-        held: dict[int, np.ndarray] = {}
+        servos = _AsyncServos(plant, sc.perturbation)
         events = timing.EventQueue()
         BODY_EVENT, SAMPLE = 6, 7
         for i, c in enumerate(legclocks):
@@ -470,7 +473,7 @@ class Run:
         gc_was_enabled = gc.isenabled()
         gc.disable()
 
-        advance_plant = _plant_stepper(plant, queued, in_force, targets, windows, held)
+        advance_plant = servos.advance
 
         with recorder.TraceWriter(self.out / "trace.csv") as trace:
             rows = _TraceRows(trace, self.fw.out_fields)
@@ -491,9 +494,7 @@ class Run:
                             nb.board.run_until(m)
                             nb.capture_tx()
                             nb.make_out()
-                            cmd = plant.clip_targets(what, [w / 65536.0 for w in nb.out[o_targets]])
-                            commanded[what] = cmd
-                            queued.append((t, what, cmd))
+                            servos.command(t, what, [w / 65536.0 for w in nb.out[o_targets]])
                         else:
                             nb.set_switch(plant.leg_contact(what))
                             nb.board.run_until(m)
@@ -511,11 +512,8 @@ class Run:
                     else:  # the run's 10 ms grid: falls, the trace
                         k = m
                         plant.sense()
-                        tq = commanded.copy()
-                        for i, v in held.items():
-                            tq[i] = v
                         rows.add(k * self.period_s, np.array([nb.out for nb in boards], dtype=np.float64),
-                                 plant.body_pose(), plant.joint_angles(), tq)
+                                 plant.body_pose(), plant.joint_angles(), servos.traced())
                         sniffer.poll(None)
                         if self.on_sample is not None:
                             self.on_sample(k)
