@@ -59,6 +59,15 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     m->max_lead = WN_Q16_MILLI(10);
     m->control_period_ms = 10;
     m->min_swing_ms = 100;
+    /* The leg that cannot lift or land (leg_agent.c, docs/firmware.md section 3): about one
+     * normal swing on the ground before a sliding return stroke gives up, and 10 mm of power
+     * stroke before the next try. */
+    m->blocked_swing_ms = 300;
+    m->blocked_back = WN_Q16_MILLI(10);
+    m->held_gives_way = 1;
+    m->ground_missed_ends = 1;
+    m->touchdown_needs_lift = 1;
+    m->anchor_until_lift = 1;
 
     c->r1_ipsi = WN_Q16_MILLI(-60);        /* -0.75 L */
     /* Not in the paper: a leg does not start its return stroke while the leg in front swings
@@ -124,6 +133,32 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     cfg->stale_after_ms = 20;
 }
 
+void wn_config_paper(wn_config_t *cfg, wn_leg_id_t leg)
+{
+    wn_movement_params_t *m = &cfg->movement;
+    wn_coordination_params_t *c = &cfg->coordination;
+
+    wn_config_default(cfg, leg);
+    /* leg movement: the integrator unbounded, the swing at its own speed, no shortest swing,
+     * and a return stroke that ends on ground contact over the AEP and nothing else */
+    m->hurry_max = WN_Q16_ONE;
+    m->max_lead = 0;
+    m->min_swing_ms = 0;
+    m->blocked_swing_ms = 0;
+    m->blocked_back = 0;
+    m->held_gives_way = 0;
+    m->ground_missed_ends = 0;
+    m->touchdown_needs_lift = 0;
+    m->anchor_until_lift = 0;
+    /* coordination: rule 1 from the caudal leg only and without looking ahead; the
+     * contralateral rule 3 clipped at 0 from below; one rule 2 gain for every leg */
+    c->r1_rostral = 0;
+    c->r1_contra = 0;
+    c->r1_yield = 0;
+    c->r3_contra_min = 0;
+    c->r2_ipsi = WN_Q16_MILLI(1000);
+}
+
 wn_leg_id_t wn_leg_rostral(wn_leg_id_t leg)
 {
     if ((int)leg >= WN_LEG_COUNT || (int)leg % 3 == 0) {
@@ -186,7 +221,10 @@ const char *wn_config_check(const wn_config_t *cfg)
     const int32_t move_v[] = {m->stance_height, m->pep_x, m->aep_x, m->swing_height,
                               m->swing_speed, m->hurry_max, m->height_gain, m->ground_search,
                               m->lowpass_tau_ms, m->max_lead, (int32_t)m->control_period_ms,
-                              (int32_t)m->min_swing_ms};
+                              (int32_t)m->min_swing_ms, (int32_t)m->blocked_swing_ms,
+                              m->blocked_back, (int32_t)m->held_gives_way,
+                              (int32_t)m->ground_missed_ends, (int32_t)m->touchdown_needs_lift,
+                              (int32_t)m->anchor_until_lift};
     static const wn_range_t move_r[] = {
         {"movement.stance_height", WN_Q16_MILLI(10), WN_Q16_MILLI(1000)},
         {"movement.pep_x", -WN_Q16_INT(1), WN_Q16_INT(1)},
@@ -197,9 +235,15 @@ const char *wn_config_check(const wn_config_t *cfg)
         {"movement.height_gain", 0, WN_Q16_INT(1000)},
         {"movement.ground_search", 0, WN_Q16_MILLI(500)},
         {"movement.lowpass_tau_ms", WN_Q16_INT(1), WN_Q16_INT(10000)},
-        {"movement.max_lead", WN_Q16_MILLI(1), WN_Q16_INT(1)},
+        {"movement.max_lead", 0, WN_Q16_INT(1)},             /* 0 = no bound */
         {"movement.control_period_ms", 1, 100},
         {"movement.min_swing_ms", 0, 10000},
+        {"movement.blocked_swing_ms", 0, 10000},             /* 0 = never by time */
+        {"movement.blocked_back", 0, WN_Q16_MILLI(100)},
+        {"movement.held_gives_way", 0, 1},                   /* switches: 0 or 1 */
+        {"movement.ground_missed_ends", 0, 1},
+        {"movement.touchdown_needs_lift", 0, 1},
+        {"movement.anchor_until_lift", 0, 1},
     };
     const int32_t coord_v[] = {c->r1_ipsi, c->r1_rostral, c->r1_contra, c->r2_ipsi, c->r2_contra,
                                c->bp_tau_low_ms, c->bp_tau_high_ms, c->r3_ipsi, c->r3_ipsi_start,

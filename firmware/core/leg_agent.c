@@ -23,7 +23,7 @@
  * A return stroke whose foot has not left the ground is blocked (it ends where it is and
  * the leg takes up its power stroke, so that it supports the body instead of hanging on in
  * a return stroke that cannot end)
- *  - after BLOCKED_SWING_MS if the foot moves (a leg folded to its joint limit on top of an
+ *  - after blocked_swing_ms if the foot moves (a leg folded to its joint limit on top of an
  *    obstacle, where the body is too low, slides along it), or
  *  - whether it moves or not, once a neighbour must lift (its PEP at pep_min_x,
  *    coordination.c), but, like every return stroke, not before min_swing_ms.
@@ -32,9 +32,14 @@
  * neighbours (rule 1) and it swings the moment it is let go, in its own place of the
  * stepping pattern; a neighbour that can wait no longer then steps on a leg that supports
  * the body.
- * That power stroke starts no new return stroke before the foot has moved BLOCKED_BACK back
+ * That power stroke starts no new return stroke before the foot has moved blocked_back back
  * from where it gave up (even if it is behind its PEP), so that a leg that stays blocked
- * does not flap between the two states. All are additions to the paper (docs/firmware.md).
+ * does not flap between the two states. All are additions to the paper (docs/firmware.md),
+ * each with its switch in cfg.movement (0 = off, wn_config_paper sets them all off):
+ *   touchdown_needs_lift (the touchdown must follow a lift), min_swing_ms, ground_missed_ends,
+ *   blocked_swing_ms, held_gives_way (the two ways to give up), blocked_back (the lock-out),
+ *   anchor_until_lift (below). With all off the AEP unit is the paper's: return stroke and
+ *   ground contact over the AEP (or lowering from it).
  * Rule 1 one tick ahead (coordination.c): a leg whose PEP unit would fire in the tick in
  * which a sender with priority starts its return stroke waits that one tick, and never two
  * in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
@@ -48,20 +53,20 @@
 
 /* How close to the bottom of its search a lowering foot counts as "no ground here", m. */
 #define GROUND_MISSED_TOL WN_Q16_MILLI(3)
-/* A blocked return stroke (see above): about one normal swing on the ground, ms, and the
- * power stroke travel before the next try, m. */
-#define BLOCKED_SWING_MS 300u
-#define BLOCKED_BACK WN_Q16_MILLI(10)
 /* A return stroke whose foot has moved less than this (x and z) since lift-off is held, m. */
 #define HELD_STILL WN_Q16_MILLI(3)
 
-/* Blocked (see above): a return stroke with ground contact whose foot never left the ground. */
+/* Blocked (see above): a return stroke with ground contact whose foot never left the ground,
+ * given up after blocked_swing_ms if the foot moves (0: never), or for a neighbour that must
+ * lift (held_gives_way). */
 static int return_stroke_blocked(const wn_agent_t *a, wn_ms_t now, wn_vec2_t foot)
 {
+    const wn_movement_params_t *m = &a->cfg.movement;
     const wn_ms_t t = (wn_ms_t)(now - a->liftoff_ms);
     const int moved = wn_abs(wn_sub(foot.x, a->liftoff_foot.x)) >= HELD_STILL ||
                       wn_abs(wn_sub(foot.z, a->liftoff_foot.z)) >= HELD_STILL;
-    return (moved && t >= BLOCKED_SWING_MS) || a->coord.neighbour_must_lift;
+    return (m->blocked_swing_ms != 0 && moved && t >= m->blocked_swing_ms) ||
+           (m->held_gives_way && a->coord.neighbour_must_lift);
 }
 
 void wn_agent_init(wn_agent_t *a, const wn_config_t *cfg)
@@ -99,7 +104,8 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
     const int gc = sensors->ground_contact ? 1 : 0;
     const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
-    int swing, swing_now, pep_reached, aep_reached, ground_missed, blocked, transition, reanchor, i;
+    int swing, swing_now, pep_reached, aep_reached, ground_missed, blocked, touchdown, transition;
+    int reanchor, i;
     wn_ms_t since;
     wn_vec2_t target;
 
@@ -116,7 +122,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
         a->left_ground = 1;
     }
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
-                  (!a->after_block || foot.x <= wn_sub(a->block_x, BLOCKED_BACK));
+                  (!a->after_block || foot.x <= wn_sub(a->block_x, cfg->movement.blocked_back));
     /* rule 1 one tick ahead (coordination.c) */
     if (pep_reached && a->coord.sender_lifting && a->yielded < cfg->coordination.r1_yield) {
         pep_reached = 0;
@@ -124,14 +130,15 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     } else {
         a->yielded = 0;
     }
-    ground_missed = a->move.lowering && !gc &&
+    ground_missed = cfg->movement.ground_missed_ends && a->move.lowering && !gc &&
                     foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
                                                    cfg->movement.ground_search)),
                                      GROUND_MISSED_TOL);
     blocked = swing && gc && !a->left_ground && return_stroke_blocked(a, now, foot);
+    touchdown = gc && (a->left_ground || !cfg->movement.touchdown_needs_lift);
     aep_reached = swing &&
                   (ground_missed || blocked ||
-                   (gc && a->left_ground && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
+                   (touchdown && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
                   (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
     wn_state_net_step(&a->net, pep_reached, aep_reached);
     swing_now = wn_state_net_in_return_stroke(&a->net);
@@ -153,7 +160,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
      * the measured foot (still lifting, still reaching forward), so that a leg that is held
      * or stuck does not integrate a swing it is not making and, once free, lifts from where
      * it is instead of sliding along the ground towards a target far ahead. */
-    reanchor = transition || (swing_now && !a->left_ground);
+    reanchor = transition || (cfg->movement.anchor_until_lift && swing_now && !a->left_ground);
     target = wn_leg_movement_step(&a->move, &cfg->movement, foot, swing_now, reanchor,
                                   wn_state_net_rs(&a->net), wn_state_net_ps(&a->net), v,
                                   a->coord.aep_x, a->coord.stance_left);

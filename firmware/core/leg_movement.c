@@ -10,7 +10,8 @@
  *                     k = height_gain * dt <= 1): each leg holds the body at stance
  *                     height above its own foot.
  *                  x is kept within max_lead of the measured foot (anti-windup, an
- *                  addition to the paper): a leg that is held or stuck does not integrate
+ *                  addition to the paper; max_lead 0: unbounded, as in the paper): a leg
+ *                  that is held or stuck does not integrate
  *                  a power stroke it is not making, and once free it goes on from where it
  *                  is at v instead of snapping back by v * (time held). Walking leaves
  *                  about v * 30 ms of servo lag (7 mm at 0.25 m/s) inside the bound.
@@ -104,7 +105,8 @@ wn_vec2_t wn_leg_movement_step(wn_leg_movement_t *m, const wn_movement_params_t 
     t = m->target;
     if (!return_stroke) {
         t.x = integrate_x(m, t.x, wn_neg(wn_mul(v, lps)), dt_ms);
-        if (t.x < wn_sub(foot.x, p->max_lead) || t.x > wn_add(foot.x, p->max_lead)) {
+        if (p->max_lead > 0 &&
+            (t.x < wn_sub(foot.x, p->max_lead) || t.x > wn_add(foot.x, p->max_lead))) {
             t.x = wn_clamp(t.x, wn_sub(foot.x, p->max_lead), wn_add(foot.x, p->max_lead));
             m->x_sub = 0;
         }

@@ -5,8 +5,10 @@
                     [--video gif|mp4|both | --no-video] [--no-pictures]
                     [--bus-interface NAME] [--bus-channel CH]
                     [--timing async|lockstep] [--timing-seed N] [--drift-ppm X] [--jitter-us Y]
+                    [--controller defaults|paper]
     walknet-sim sweep SWEEP.toml --out DIR [--workers N] [--engine local|dask] [--scheduler ADDR]
                     [--timing ...] [--timing-seed N] [--drift-ppm X] [--jitter-us Y]
+                    [--controller defaults|paper]
     walknet-sim analyze DIR
     walknet-sim sniff (--log FILE | --interface NAME --channel CH) [--count N] [--timeout S] [--idle S]
 
@@ -86,6 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--bus-channel", help="channel of that bus (default walknet; socketcan: vcan0, can0)")
 
     _timing_flags(run)
+    _controller_flag(run)
 
     sw = sub.add_parser("sweep", help="many runs of a scenario (grid or seeded random), one row each",
                         epilog=EPILOG["sweep"])
@@ -101,6 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--retry-failed", action="store_true", help="run the failed rows of the table again")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _timing_flags(sw)
+    _controller_flag(sw)
 
     an = sub.add_parser("analyze", help="recompute the metrics of a run from can.log alone", epilog=EPILOG["analyze"])
     an.add_argument("run_dir", type=Path)
@@ -127,6 +131,14 @@ def _timing_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--timing-seed", type=int, help="seed of the phases, drifts and jitter")
     g.add_argument("--drift-ppm", type=float, help="bound of each node's clock drift, ppm")
     g.add_argument("--jitter-us", type=float, help="each tick starts up to this much late, us")
+
+
+def _controller_flag(p: argparse.ArgumentParser) -> None:
+    from .controller import PRESETS
+
+    p.add_argument("--controller", choices=PRESETS,
+                   help="the leg controller: defaults (the paper's plus the additions of docs/firmware.md "
+                   "section 3) or paper (the paper's alone); sets [controller] preset")
 
 
 def _timing_overrides(args: argparse.Namespace) -> dict:
@@ -164,6 +176,9 @@ def _scenario_from_args(args: argparse.Namespace) -> scenario_mod.Scenario:
     timing = _timing_overrides(args)
     if timing:
         data["timing"] = dict(data.get("timing", {}), **timing)
+    if args.controller is not None:
+        own = data.get("controller", {})
+        data["controller"] = dict(own, preset=args.controller) if isinstance(own, dict) else own
     if args.video is not None and not args.no_video:
         data.setdefault("output", {})["video"] = args.video
     if args.fault:  # after the scenario file's own faults
@@ -255,7 +270,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise SweepError("--workers: at least 1")
     if not args.scheduler_timeout > 0:
         raise SweepError(f"--scheduler-timeout: more than 0 s, got {args.scheduler_timeout}")
-    sweep = Sweep.load(args.sweep_file, timing=_timing_overrides(args))
+    sweep = Sweep.load(args.sweep_file, timing=_timing_overrides(args), controller=args.controller)
     try:
         rows = run_sweep(sweep, args.out, workers=args.workers, engine=args.engine, scheduler=args.scheduler,
                          keep_runs=args.keep_runs, retry_failed=args.retry_failed,

@@ -13,6 +13,13 @@ config struct (never by rebuilding the firmware).
 A sweep names the same fields with dots: "controller.coordination.r2_contra",
 "controller.R2.movement.swing_speed".
 
+    [controller]
+    preset = "paper"               # the paper's controller alone: every addition off
+
+`preset` picks the config the fields start from: "defaults" (wn_config_default: the paper's
+controller plus the additions of docs/firmware.md section 3) or "paper" (wn_config_paper:
+every addition off); `walknet-sim run --controller paper` sets it from the command line.
+
 Values are in the units config.h gives (the Q16 fields as SI floats, the integer fields as
 integers, state_net by name). The names come from the header through cffi and the legal
 ranges from the firmware's wn_config_check, so nothing is listed here a second time. Not
@@ -28,6 +35,7 @@ from .firmware import LEGS, Firmware, _cdef_text, to_q16
 from .scenario import ScenarioError
 
 NOT_SETTABLE = ("leg", "geometry", "movement.control_period_ms")
+PRESETS = ("defaults", "paper")  # wn_config_default, wn_config_paper
 
 
 class ControllerError(ScenarioError):
@@ -113,6 +121,9 @@ def split(table: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, dict[str,
     common: dict[str, Any] = {}
     per_leg: dict[str, dict[str, Any]] = {}
     for key, value in table.items():
+        if key == "preset":
+            preset_of(table)  # checked here, read by configs()
+            continue
         if key in LEGS:
             if not isinstance(value, Mapping):
                 raise ControllerError(f"scenario key 'controller.{key}': expected a table")
@@ -125,7 +136,7 @@ def split(table: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, dict[str,
             if name not in known:
                 hint = (" (the robot's geometry and leg, and the control period, are not controller keys)"
                         if any(name == n or name.startswith(n + ".") for n in NOT_SETTABLE) else
-                        f" (known: {', '.join(sorted(known))}; or a leg {', '.join(LEGS)})")
+                        f" (known: preset, {', '.join(sorted(known))}; or a leg {', '.join(LEGS)})")
                 raise ControllerError(f"unknown scenario key '{full}'{hint}")
             _convert(full, known[name], v)
             target[name] = v
@@ -138,6 +149,8 @@ def normalise(table: Mapping[str, Any]) -> dict[str, Any]:
     common, per_leg = split(table)
     known = fields()
     out: dict[str, Any] = {}
+    if "preset" in table:
+        out["preset"] = preset_of(table)
 
     def put(d: dict, dotted: str, v: Any) -> None:
         *path, last = dotted.split(".")
@@ -170,7 +183,16 @@ def _get(cfg, dotted: str) -> Any:
     return getattr(*_owner(cfg, dotted))
 
 
-def legal_bound(fw: Firmware, cfg, leg: str, name: str) -> Optional[str]:
+def preset_of(table: Mapping[str, Any]) -> str:
+    """The table's preset ("defaults" when it names none)."""
+    preset = table.get("preset", "defaults")
+    if preset not in PRESETS:
+        raise ControllerError(f"scenario key 'controller.preset': one of {', '.join(PRESETS)}, "
+                              f"got {preset!r}")
+    return preset
+
+
+def legal_bound(fw: Firmware, cfg, leg: str, name: str, preset: str = "defaults") -> Optional[str]:
     """The legal value nearest the one that cfg holds for `name`, which wn_config_check
     refuses, found by asking wn_config_check itself (bisection between the leg's default and
     the refused value; a range is an interval), so that the ranges stay written once, in
@@ -180,7 +202,7 @@ def legal_bound(fw: Firmware, cfg, leg: str, name: str) -> Optional[str]:
     if ctype.kind == "enum":
         return None
     raw = _get(cfg[0], name)
-    default = _get(fw.config_struct(leg)[0], name)
+    default = _get(fw.config_struct(leg, preset)[0], name)
 
     def refused(v: int) -> bool:
         _set(cfg[0], name, v)
@@ -204,16 +226,17 @@ def legal_bound(fw: Firmware, cfg, leg: str, name: str) -> Optional[str]:
 
 
 def configs(fw: Firmware, table: Mapping[str, Any]) -> Optional[dict[str, Any]]:
-    """One wn_config_t per leg (cffi structs): wn_config_default, then the table's fields
-    for every leg, then that leg's own; each checked with the firmware's wn_config_check.
-    None for an empty table (the firmware's defaults)."""
-    if not table:
+    """One wn_config_t per leg (cffi structs): the preset's config (wn_config_default or
+    wn_config_paper), then the table's fields for every leg, then that leg's own; each checked
+    with the firmware's wn_config_check. None for an empty table (the firmware's defaults)."""
+    if not table or dict(table) == {"preset": "defaults"}:
         return None
     common, per_leg = split(table)
+    preset = preset_of(table)
     known = fields()
     out = {}
     for leg in LEGS:
-        cfg = fw.config_struct(leg)
+        cfg = fw.config_struct(leg, preset)
         mine = dict(common, **per_leg.get(leg, {}))
         for name, v in mine.items():
             _set(cfg[0], name, _convert(name, known[name], v))
@@ -224,7 +247,7 @@ def configs(fw: Firmware, table: Mapping[str, Any]) -> Optional[dict[str, Any]]:
                      else f"controller.{field_name}")
             value = mine.get(field_name)
             got = f"{value!r}" if value is not None else "the default, against the keys you set"
-            bound = legal_bound(fw, cfg, leg, field_name)
+            bound = legal_bound(fw, cfg, leg, field_name, preset)
             legal = f"; {bound}" if bound else ""
             raise ControllerError(f"scenario key '{where}': out of the firmware's range for {leg} "
                                   f"(wn_config_check in firmware/core/config.c), got {got}{legal}")

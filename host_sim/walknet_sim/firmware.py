@@ -130,14 +130,20 @@ class Firmware:
                 raise RuntimeError(f"layout drift: offsetof(wn_node_t, {f})")
 
     # -- configuration ------------------------------------------------------------------
-    def config_struct(self, leg: int | str):
+    def config_struct(self, leg: int | str, preset: str = "defaults"):
+        """wn_config_default(leg), or wn_config_paper(leg) for preset "paper"."""
         cfg = self.ffi.new("wn_config_t *")
-        self.lib.wn_config_default(cfg, leg_index(leg))
+        if preset == "paper":
+            self.lib.wn_config_paper(cfg, leg_index(leg))
+        elif preset == "defaults":
+            self.lib.wn_config_default(cfg, leg_index(leg))
+        else:
+            raise ValueError(f"preset: defaults or paper, got {preset!r}")
         return cfg
 
-    def config(self, leg: int | str) -> dict:
-        """wn_config_default(leg) as a nested dict: Q16 fields as floats (SI units)."""
-        return _to_py(self.ffi, self.config_struct(leg)[0], self.ffi.typeof("wn_config_t"))
+    def config(self, leg: int | str, preset: str = "defaults") -> dict:
+        """wn_config_default(leg) (or the preset's) as a nested dict: Q16 fields as floats."""
+        return _to_py(self.ffi, self.config_struct(leg, preset)[0], self.ffi.typeof("wn_config_t"))
 
     def speed_range(self) -> tuple[float, float]:
         """The speed commands the firmware's defaults support (WN_SPEED_MIN/MAX), m/s."""

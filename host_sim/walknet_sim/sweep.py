@@ -183,14 +183,18 @@ class Sweep:
                 self.runs.append((rid, s, data))
 
     @classmethod
-    def load(cls, path: str | Path, timing: Optional[dict] = None) -> "Sweep":
+    def load(cls, path: str | Path, timing: Optional[dict] = None,
+             controller: Optional[str] = None) -> "Sweep":
         """timing: [timing] keys that override the base's (the command line's --timing ...);
-        a key swept in [grid] or [random] still wins for its runs."""
+        controller: the base's [controller] preset (--controller paper); a key swept in [grid]
+        or [random] still wins for its runs."""
         spec = scenario_mod.read_toml(path, "sweep", SweepError)
-        if timing:
-            base = spec.setdefault("base", {})
-            if isinstance(base, dict):
+        base = spec.setdefault("base", {})
+        if isinstance(base, dict):
+            if timing:
                 base["timing"] = dict(base.get("timing", {}), **timing)
+            if controller is not None:
+                base["controller"] = dict(base.get("controller", {}), preset=controller)
         return cls(spec, source=str(path))
 
 

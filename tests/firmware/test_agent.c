@@ -433,62 +433,42 @@ static void test_yield_outlasts_a_sender_that_lifts_a_tick_late(void **state)
     assert_true(lo > sender_lo + 15);
 }
 
+/* The C config equals the float model's, field by field (the generated lists hold every
+ * field of movement and coordination): the defaults and the paper's controller. */
+static void config_matches(const wn_config_t *c, int paper)
+{
+#define XQ(grp, f, v) assert_true(abs((int)(c->grp.f - (v))) <= 1);
+#define XI(grp, f, v) assert_int_equal(c->grp.f, (v));
+    if (paper) {
+        AVP_CFG(XQ, XI)
+        assert_int_equal(c->mmc_iterations, AVP_CFG_MMC_ITERATIONS);
+    } else {
+        AV_CFG(XQ, XI)
+        assert_int_equal(c->mmc_iterations, AV_CFG_MMC_ITERATIONS);
+    }
+#undef XQ
+#undef XI
+}
+
 static void test_config_matches_float_model(void **state)
 {
     wn_config_t c;
     (void)state;
     wn_config_default(&c, (wn_leg_id_t)AV_LEG);
-#define SAME(a, b) assert_true(abs((int)((a) - (b))) <= 1)
-    SAME(c.movement.pep_x, AV_CFG_PEP_X);
-    SAME(c.movement.aep_x, AV_CFG_AEP_X);
-    SAME(c.movement.stance_height, AV_CFG_STANCE_HEIGHT);
-    SAME(c.movement.swing_height, AV_CFG_SWING_HEIGHT);
-    SAME(c.movement.swing_speed, AV_CFG_SWING_SPEED);
-    SAME(c.movement.hurry_max, AV_CFG_HURRY_MAX);
-    SAME(c.movement.height_gain, AV_CFG_HEIGHT_GAIN);
-    SAME(c.movement.ground_search, AV_CFG_GROUND_SEARCH);
-    SAME(c.movement.lowpass_tau_ms, AV_CFG_LOWPASS_TAU_MS);
-    SAME(c.movement.max_lead, AV_CFG_MAX_LEAD);
-    SAME(c.coordination.r1_ipsi, AV_CFG_R1_IPSI);
-    SAME(c.coordination.r1_rostral, AV_CFG_R1_ROSTRAL);
-    SAME(c.coordination.r1_contra, AV_CFG_R1_CONTRA);
-    SAME(c.coordination.r2_ipsi, AV_CFG_R2_IPSI);
-    SAME(c.coordination.r2_contra, AV_CFG_R2_CONTRA);
-    SAME(c.coordination.bp_tau_low_ms, AV_CFG_BP_TAU_LOW_MS);
-    SAME(c.coordination.bp_tau_high_ms, AV_CFG_BP_TAU_HIGH_MS);
-    SAME(c.coordination.r3_ipsi, AV_CFG_R3_IPSI);
-    SAME(c.coordination.r3_ipsi_start, AV_CFG_R3_IPSI_START);
-    SAME(c.coordination.r3_ipsi_log_v, AV_CFG_R3_IPSI_LOG_V);
-    SAME(c.coordination.r3_contra, AV_CFG_R3_CONTRA);
-    SAME(c.coordination.r3_contra_start, AV_CFG_R3_CONTRA_START);
-    SAME(c.coordination.r3_contra_v, AV_CFG_R3_CONTRA_V);
-    SAME(c.coordination.r3_contra_min, AV_CFG_R3_CONTRA_MIN);
-    SAME(c.coordination.r4_gain, AV_CFG_R4_GAIN);
-    SAME(c.coordination.r4_v, AV_CFG_R4_V);
-    SAME(c.coordination.r4_max, AV_CFG_R4_MAX);
-    SAME(c.coordination.v_ref, AV_CFG_V_REF);
-    SAME(c.coordination.pep_min_x, AV_CFG_PEP_MIN_X);
-    SAME(c.coordination.min_step, AV_CFG_MIN_STEP);
-    SAME(c.coordination.r3_width, AV_CFG_R3_WIDTH);
-    SAME(c.coordination.v_min_log, AV_CFG_V_MIN_LOG);
-    assert_int_equal(c.movement.min_swing_ms, AV_CFG_MIN_SWING_MS);
-    assert_int_equal(c.mmc_iterations, AV_CFG_MMC_ITERATIONS);
-    assert_int_equal(c.coordination.r1_yield, AV_CFG_R1_YIELD);
-#undef SAME
+    config_matches(&c, 0);
+    wn_config_paper(&c, (wn_leg_id_t)AV_LEG);
+    config_matches(&c, 1);
 }
 
-/* Open-loop replay of the float model's inputs. */
-static void test_against_float_model(void **state)
+/* Open-loop replay of the float model's inputs (rows), with the C agent on cfg. */
+static void against_float_model(const wn_config_t *cfg, const av_row_t *rows, const char *name)
 {
-    wn_config_t cfg;
     static wn_agent_t a;
     int k, i, swing_mismatch = 0, near, transitions = 0;
     int32_t max_pep = 0, max_aep = 0, max_jt = 0, max_tgt = 0, max_foot = 0;
-    (void)state;
-    wn_config_default(&cfg, (wn_leg_id_t)AV_LEG);
-    wn_agent_init(&a, &cfg);
+    wn_agent_init(&a, cfg);
     for (k = 0; k < AV_TICKS; k++) {
-        const av_row_t *r = &AV_ROWS[k];
+        const av_row_t *r = &rows[k];
         wn_sensors_t s;
         wn_body_command_t cmd;
         wn_neighbour_table_t nb;
@@ -515,11 +495,11 @@ static void test_against_float_model(void **state)
         near = 0;
         for (i = -30; i <= 1; i++) {
             int j = k + i;
-            if (j > 0 && j < AV_TICKS && AV_ROWS[j].swing != AV_ROWS[j - 1].swing) {
+            if (j > 0 && j < AV_TICKS && rows[j].swing != rows[j - 1].swing) {
                 near = (i >= -1) ? 2 : (near ? near : 1);
             }
         }
-        if (k > 0 && r->swing != AV_ROWS[k - 1].swing) {
+        if (k > 0 && r->swing != rows[k - 1].swing) {
             transitions++;
         }
         if (o.own.swing != r->swing) {
@@ -535,7 +515,7 @@ static void test_against_float_model(void **state)
             }
             {
                 /* the tarsus target, and where the joint targets put the foot */
-                wn_vec2_t f = wn_dk_foot(&cfg.geometry, o.joint_target);
+                wn_vec2_t f = wn_dk_foot(&cfg->geometry, o.joint_target);
                 int32_t d = abs(o.foot_target.x - r->tx);
                 d = abs(o.foot_target.z - r->tz) > d ? abs(o.foot_target.z - r->tz) : d;
                 max_tgt = d > max_tgt ? d : max_tgt;
@@ -545,11 +525,11 @@ static void test_against_float_model(void **state)
             }
         }
     }
-    printf("agent vs float: %d transitions, %d ticks of state mismatch, max |dPEP| %d LSB, "
+    printf("agent vs float (%s): %d transitions, %d ticks of state mismatch, max |dPEP| %d LSB, "
            "max |dAEP| %d LSB, max |d target| %d LSB, max |DK(q) - float target| %.3f mm, "
            "max |dq| %.2f mrad (away from transitions)\n",
-           transitions, swing_mismatch, max_pep, max_aep, max_tgt, max_foot * 1000.0 / 65536.0,
-           max_jt * 1000.0 / 65536.0);
+           name, transitions, swing_mismatch, max_pep, max_aep, max_tgt,
+           max_foot * 1000.0 / 65536.0, max_jt * 1000.0 / 65536.0);
     assert_true(transitions >= 20);
     assert_true(max_pep <= 64);
     assert_true(max_aep <= 64);
@@ -558,6 +538,23 @@ static void test_against_float_model(void **state)
     /* joint targets: the planar leg is redundant, so the fixed-point and the float MMC
      * can settle on slightly different postures for the same foot: 15 mrad */
     assert_true(max_jt <= 983);
+}
+
+static void test_against_float_model(void **state)
+{
+    wn_config_t cfg;
+    (void)state;
+    wn_config_default(&cfg, (wn_leg_id_t)AV_LEG);
+    against_float_model(&cfg, AV_ROWS, "defaults");
+}
+
+/* The paper's controller (every addition off) in both models: the switches act alike. */
+static void test_paper_against_float_model(void **state)
+{
+    wn_config_t cfg;
+    (void)state;
+    wn_config_paper(&cfg, (wn_leg_id_t)AV_LEG);
+    against_float_model(&cfg, AVP_ROWS, "paper");
 }
 
 int main(void)
@@ -574,6 +571,7 @@ int main(void)
         cmocka_unit_test(test_yield_outlasts_a_sender_that_lifts_a_tick_late),
         cmocka_unit_test(test_config_matches_float_model),
         cmocka_unit_test(test_against_float_model),
+        cmocka_unit_test(test_paper_against_float_model),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -44,9 +44,23 @@ typedef struct {
     wn_q16_t ground_search;   /* how far below stance level a swing may search for ground, m */
     wn_q16_t lowpass_tau_ms;  /* low-pass of the state output before it becomes a velocity, ms (Q16) */
     wn_q16_t max_lead;        /* power stroke: the target runs at most this far from the
-                               * measured foot (anti-windup of the Fig 2 integrator), m */
+                               * measured foot (anti-windup of the Fig 2 integrator, an
+                               * addition), m; 0 = no bound (the paper) */
     uint16_t control_period_ms; /* dt of one step, integer ms */
-    uint16_t min_swing_ms;    /* a return stroke lasts at least this long (no end at lift-off), ms */
+    uint16_t min_swing_ms;    /* a return stroke lasts at least this long (an addition, from the
+                               * later Walknet), ms; 0 = off */
+    /* The leg that cannot lift or land (additions to the paper, leg_agent.c; 0 = off each): */
+    uint16_t blocked_swing_ms; /* a return stroke whose foot slides on the ground without
+                                * lifting gives up after this long, ms */
+    wn_q16_t blocked_back;    /* after giving up, the next return stroke waits until the foot
+                               * has moved this far back, m */
+    uint8_t held_gives_way;   /* 1: a held return stroke gives up once a neighbour must lift */
+    uint8_t ground_missed_ends; /* 1: a foot lowered to the end of its search without ground
+                                 * ends its return stroke */
+    uint8_t touchdown_needs_lift; /* 1: only ground contact after the foot has been off the
+                                   * ground ends a return stroke */
+    uint8_t anchor_until_lift; /* 1: a return stroke keeps its target on the foot until the
+                                * foot has left the ground */
 } wn_movement_params_t;
 
 /* Coordination mechanisms 1-4 (section 2, Fig 5, Fig 6). Shifts in m unless stated. */
@@ -57,8 +71,8 @@ typedef struct {
     wn_q16_t r1_contra;        /* the same while the contralateral leg swings (an addition to
                                 * the paper, as in the later Walknet: docs/firmware.md), m */
     uint8_t r1_yield;          /* rule 1 one tick ahead: the most ticks a leg waits while a
-                                * sender that inhibits it is about to lift (caudal before
-                                * rostral, left before right; an addition: the tie-breaker of
+                                * sender that inhibits it is about to lift further past its
+                                * PEP than this leg is (an addition: the tie-breaker of
                                 * docs/firmware.md section 3), 0 = off */
     wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1 */
     wn_q16_t r2_contra;        /* the same from the contralateral leg of the segment, 1 */
@@ -98,8 +112,13 @@ typedef struct {
 #define WN_SPEED_MIN WN_Q16_MILLI(30)
 #define WN_SPEED_MAX WN_Q16_MILLI(250)
 
-/* Fill cfg with the documented defaults for the given leg. */
+/* Fill cfg with the documented defaults for the given leg: the paper's controller plus the
+ * additions of docs/firmware.md section 3. */
 void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg);
+
+/* Fill cfg with the paper's controller alone: the defaults with every addition off and every
+ * value that differs between legs without the paper saying so set to the common one. */
+void wn_config_paper(wn_config_t *cfg, wn_leg_id_t leg);
 
 /* The legal range of every field that a user may change (a scenario's [controller] table,
  * later a config page): NULL when cfg is usable, else the dotted name of the first field

@@ -16,8 +16,6 @@ from . import state_net as _sn
 
 MS_SINCE_TOUCHDOWN_MAX = 0xFFFF
 GROUND_MISSED_TOL = 0.003  # m, GROUND_MISSED_TOL of leg_agent.c
-BLOCKED_SWING_MS = 300     # ms, BLOCKED_SWING_MS of leg_agent.c (a blocked return stroke)
-BLOCKED_BACK = 0.010       # m, BLOCKED_BACK of leg_agent.c
 HELD_STILL = 0.003         # m, HELD_STILL of leg_agent.c (a held foot moves less)
 
 # Which state net: wn_state_net_kind_t order.
@@ -78,12 +76,30 @@ def default_config(leg):
             "max_lead": 0.010,
             "control_period_ms": 10,
             "min_swing_ms": 100,
+            # the leg that cannot lift or land (additions, leg_agent.c; 0 = off each)
+            "blocked_swing_ms": 300,
+            "blocked_back": 0.010,
+            "held_gives_way": 1,
+            "ground_missed_ends": 1,
+            "touchdown_needs_lift": 1,
+            "anchor_until_lift": 1,
         },
         "coordination": coord,
         "mmc_iterations": 5,
         "mmc_tol": 13 / 65536.0,
         "stale_after_ms": 50,
     }
+
+
+def paper_config(leg):
+    """wn_config_paper(cfg, leg): the defaults with every addition off (config.c)."""
+    cfg = default_config(leg)
+    cfg["movement"].update(hurry_max=1.0, max_lead=0.0, min_swing_ms=0, blocked_swing_ms=0,
+                           blocked_back=0.0, held_gives_way=0, ground_missed_ends=0,
+                           touchdown_needs_lift=0, anchor_until_lift=0)
+    cfg["coordination"].update(r1_rostral=0.0, r1_contra=0.0, r1_yield=0, r3_contra_min=0.0,
+                               r2_ipsi=1.0)
+    return cfg
 
 
 def idle_state():
@@ -114,10 +130,12 @@ class Agent:
 
     def _blocked(self, now, foot):
         """return_stroke_blocked of leg_agent.c, for a return stroke still on the ground."""
+        p = self.cfg["movement"]
         t = now - self.liftoff_ms
         moved = (abs(foot[0] - self.liftoff_foot[0]) >= HELD_STILL or
                  abs(foot[1] - self.liftoff_foot[1]) >= HELD_STILL)
-        return (moved and t >= BLOCKED_SWING_MS) or self.coord.neighbour_must_lift
+        return ((p["blocked_swing_ms"] != 0 and moved and t >= p["blocked_swing_ms"]) or
+                bool(p["held_gives_way"] and self.coord.neighbour_must_lift))
 
     def step(self, now, joint_angle, ground_contact, walk, speed, nb):
         """nb: 6 entries {'valid': 0/1, 'state': dict}. Returns a dict like wn_agent_output_t."""
@@ -145,20 +163,21 @@ class Agent:
             self.left_ground = 1  # a touchdown needs a foot that was off the ground
         # after a blocked return stroke, the next starts only once the foot has moved back
         pep_reached = ((not swing) and walk and foot[0] <= pep_x and
-                       (not self.after_block or foot[0] <= self.block_x - BLOCKED_BACK))
+                       (not self.after_block or foot[0] <= self.block_x - p["blocked_back"]))
         # rule 1 one tick ahead: wait, at most r1_yield ticks in a row, for a sender about to lift
         if pep_reached and self.coord.sender_lifting and self.yielded < cfg["coordination"]["r1_yield"]:
             pep_reached, self.yielded = False, self.yielded + 1
         else:
             self.yielded = 0
         # a foot lowered to the end of its search without ground ends the return stroke
-        ground_missed = (self.move.lowering and not gc and
+        ground_missed = (p["ground_missed_ends"] and self.move.lowering and not gc and
                          foot[1] <= -(p["stance_height"] + p["ground_search"]) + GROUND_MISSED_TOL)
-        # a return stroke whose foot never left the ground ends after BLOCKED_SWING_MS if the
+        # a return stroke whose foot never left the ground ends after blocked_swing_ms if the
         # foot moves, and once a neighbour must lift whether it moves or not (min_swing_ms below)
         blocked = swing and gc and not self.left_ground and self._blocked(now, foot)
+        touchdown = gc and (self.left_ground or not p["touchdown_needs_lift"])
         aep_reached = (swing and (ground_missed or blocked or
-                                  (gc and self.left_ground and (self.move.lowering or foot[0] >= aep_x)))
+                                  (touchdown and (self.move.lowering or foot[0] >= aep_x)))
                        and now - self.liftoff_ms >= p["min_swing_ms"])
         self.net.step(bool(pep_reached), bool(aep_reached))
         swing_now = self.net.in_return_stroke()
@@ -174,7 +193,7 @@ class Agent:
                 self.after_block = bool(blocked)
                 self.block_x = foot[0]
         # a return stroke whose foot is still on the ground stays anchored to the foot
-        reanchor = transition or (swing_now and not self.left_ground)
+        reanchor = transition or bool(p["anchor_until_lift"] and swing_now and not self.left_ground)
         target = self.move.step(p, foot, swing_now, reanchor, self.net.rs01(),
                                 self.net.ps01(), v, aep_x, self.coord.stance_left)
         q, iters = self.mmc.inverse(g, target, cfg["mmc_iterations"], cfg["mmc_tol"])

@@ -47,7 +47,8 @@ class LegMovement:
         tx, tz = self.target
         if not return_stroke:
             tx = tx - v * lps * dt
-            tx = min(max(tx, foot[0] - p["max_lead"]), foot[0] + p["max_lead"])
+            if p["max_lead"] > 0:  # 0: unbounded (the paper)
+                tx = min(max(tx, foot[0] - p["max_lead"]), foot[0] + p["max_lead"])
             tz = tz + k * (-p["stance_height"] - tz)
         else:
             if not self.lowering and tx >= aep_x:
