@@ -29,9 +29,13 @@
  * broadcast (foot_x - pep_x, m) closes within one tick, at the rate it closed in the last
  * tick (the foot moves back and the PEP of a leg whose partner moves through its stance
  * moves forward) but at least one tick of stance travel (v dt); the agent waits while that
- * holds, at most r1_yield ticks in a row (leg_agent.c). The priority goes one way
- * only, so that two legs never both wait: caudal before rostral (the direction of the
- * paper's rule 1), left before right.
+ * holds, at most r1_yield ticks in a row (leg_agent.c). Between ipsilateral legs the caudal
+ * one goes first (the direction of the paper's rule 1); between contralateral partners the
+ * one further past its PEP goes first, so that the rule favours neither side: partner_over
+ * is the partner's overshoot that this tick brings (closing - gap, m, -1: not lifting), and
+ * the agent waits only if it exceeds its own (pep_x - foot_x, less the v dt of each tick it
+ * has waited, so that the comparison stays the one of the tick in which it reached its PEP).
+ * An exact tie (a mirror-symmetric start) waits on neither side, as without the rule.
  * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
  * stroke, its PEP at the most posterior position (pep_min_x, where no rule can hold it back
  * any longer) and its foot within one tick of stance travel of it. stance_left: how long,
@@ -126,16 +130,17 @@ static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *
 }
 
 /* Will the sender start its return stroke in this tick? (see the header comment); k is its
- * slot in the receiver's gap memory, travel one tick of stance travel (m). Off (0) when w, the
+ * slot in the receiver's gap memory, travel one tick of stance travel (m). Returns how far past
+ * its PEP this tick takes it, closing - gap (m, >= 0), or -1 if it does not lift or w, the
  * weight of the rule 1 it anticipates, is 0; the memory follows the sender all the same. */
-static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s,
-                            wn_q16_t travel, wn_q16_t w)
+static wn_q16_t sender_lift_over(wn_coordination_t *c, int k, const wn_leg_state_t *s,
+                                 wn_q16_t travel, wn_q16_t w)
 {
     wn_q16_t gap, closing = travel;
     int seen = c->yield_seen[k];
     if (s == 0 || !sender_in_stance(s)) {
         c->yield_seen[k] = 0;
-        return 0;
+        return -1;
     }
     gap = wn_sub(s->foot_x, s->pep_x);
     if (seen) {
@@ -143,7 +148,7 @@ static int sender_lifts_now(wn_coordination_t *c, int k, const wn_leg_state_t *s
     }
     c->yield_gap[k] = gap;
     c->yield_seen[k] = 1;
-    return w != 0 && gap <= closing;
+    return (w != 0 && gap <= closing) ? wn_sub(closing, gap) : -1;
 }
 
 /* Is the neighbour s (0: none) held back as far as it can be: in its power stroke with its
@@ -189,16 +194,18 @@ static wn_q16_t tick_travel(const wn_config_t *cfg, wn_q16_t v)
     return (wn_max(wn_min(v, WN_Q16_INT(100)), 0) * (int32_t)cfg->movement.control_period_ms) / 1000;
 }
 
-/* Rule 1 one tick ahead from the caudal sender and, for a right leg, the contralateral one
- * (their entries, 0 if none): is one of them about to lift? travel: v dt (tick_travel). */
-static int sender_lifting(wn_coordination_t *c, const wn_config_t *cfg,
-                          const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t travel)
+/* Rule 1 one tick ahead from the caudal sender and the contralateral partner (their entries,
+ * 0 if none): sender_lifting (the caudal one is about to lift) and partner_over (how far past
+ * its PEP the partner's lift takes it, -1: none). travel: v dt (tick_travel). */
+static void senders_lifting(wn_coordination_t *c, const wn_config_t *cfg,
+                            const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t travel)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
     /* both senders every tick, so that each one's gap memory stays current */
-    const int from_cau = sender_lifts_now(c, 0, cau, travel, p->r1_ipsi);
-    const int from_con = sender_lifts_now(c, 1, cfg->leg >= WN_LEG_R1 ? con : 0, travel, p->r1_contra);
-    return p->r1_yield != 0 && (from_cau || from_con);
+    const wn_q16_t from_cau = sender_lift_over(c, 0, cau, travel, p->r1_ipsi);
+    const wn_q16_t from_con = sender_lift_over(c, 1, con, travel, p->r1_contra);
+    c->sender_lifting = (uint8_t)(p->r1_yield != 0 && from_cau >= 0);
+    c->partner_over = p->r1_yield != 0 ? from_con : -1;
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
@@ -214,6 +221,8 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
         c->yield_seen[i] = 0;
     }
     c->sender_lifting = 0;
+    c->partner_over = -1;
+    c->travel = 0;
     c->neighbour_must_lift = 0;
     c->stance_left = -1;
     c->pep_x = cfg->movement.pep_x;
@@ -256,7 +265,8 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
         c->shift[i] = s[i];
     }
     travel = tick_travel(cfg, v);
-    c->sender_lifting = (uint8_t)sender_lifting(c, cfg, cau, con, travel);
+    c->travel = travel;
+    senders_lifting(c, cfg, cau, con, travel);
     c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
                                        must_lift(p, con, travel));
     c->stance_left = stance_left(p, cau, ros, con, v);

@@ -41,8 +41,8 @@
  *   anchor_until_lift (below). With all off the AEP unit is the paper's: return stroke and
  *   ground contact over the AEP (or lowering from it).
  * Rule 1 one tick ahead (coordination.c): a leg whose PEP unit would fire in the tick in
- * which a sender with priority starts its return stroke waits that one tick, and never two
- * in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
+ * which its caudal leg, or a contralateral partner further past its PEP, starts its return
+ * stroke waits, at most r1_yield ticks in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
  * own rule 1) delays it by at most one tick; from the next tick on the sender's swing
  * holds it through rule 1 itself (an addition to the paper).
  * Units: m, rad, m/s, ms; Q16.
@@ -123,8 +123,13 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     }
     pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
                   (!a->after_block || foot.x <= wn_sub(a->block_x, cfg->movement.blocked_back));
-    /* rule 1 one tick ahead (coordination.c) */
-    if (pep_reached && a->coord.sender_lifting && a->yielded < cfg->coordination.r1_yield) {
+    /* rule 1 one tick ahead (coordination.c): wait for the caudal leg, and for a partner that
+     * its lift takes further past its PEP than this leg was past its own when it reached it
+     * (each tick of waiting has added v dt) */
+    if (pep_reached && a->yielded < cfg->coordination.r1_yield &&
+        (a->coord.sender_lifting ||
+         a->coord.partner_over > wn_sub(wn_sub(a->coord.pep_x, foot.x),
+                                        (wn_q16_t)a->yielded * a->coord.travel))) {
         pep_reached = 0;
         a->yielded++;
     } else {

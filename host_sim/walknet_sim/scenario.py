@@ -19,6 +19,7 @@ offending key named (ScenarioError), so a typo never silently runs the default.
     [start]
     mode = "random"           # random | tripod | same-x (start.py); random is the default
     seed = 1                  # random: start positions
+    mirror = false            # the mirror image of that stand: left and right legs swapped
     [physics]
     hz = 500                  # physics steps per second (a multiple of 100)
     substeps = 8              # Box2D sub-steps per physics step (a 4 kHz solver)
@@ -105,6 +106,7 @@ class Terrain:
 class Start:
     mode: str = "random"
     seed: int = 1
+    mirror: bool = False
 
 
 @dataclass

@@ -214,7 +214,7 @@ class Run:
         self.n_ticks = int(round(sc.duration_s / self.period_s))
         self.terrain = build_terrain(sc)
         q0 = start_postures(sc.start.mode, sc.start.seed, self.geometry.legs, mv["pep_x"],
-                            mv["aep_x"], mv["stance_height"])
+                            mv["aep_x"], mv["stance_height"], mirror=sc.start.mirror)
         physics = replace(PhysicsParams(), rate_hz=sc.physics.hz, substeps=sc.physics.substeps)
         self.plant = Plant(self.geometry, self.terrain, physics=physics, q_init=q0,
                            joint_noise_rad=sc.sensors.joint_noise_rad, noise_seed=sc.sensors.seed)

@@ -10,6 +10,8 @@ ground -> power stroke). Modes:
            of earlier versions);
   same-x   contralateral legs at the same x (Fig 7b): L1 = R1 forward, L2 = R2 mid,
            L3 = R3 back, so contralateral neighbours reach their PEP together.
+mirror = true swaps the left and the right legs of any of these stands (its mirror image), so
+that a run and its mirror run test the controller's left-right symmetry.
 Joint angles come from a closed-form inverse kinematics of the femur-tibia pair with
 the coxa at its rest angle (the knee-forward branch of the rest posture).
 """
@@ -60,8 +62,16 @@ def start_feet(mode: str, seed: int, pep_x: float, aep_x: float) -> list[float]:
     raise ValueError(f"unknown start mode {mode!r}")
 
 
+def mirrored(xs: Sequence[float]) -> list[float]:
+    """The same stand with the left (L1 L2 L3) and the right legs (R1 R2 R3) swapped."""
+    return [*xs[3:], *xs[:3]]
+
+
 def start_postures(mode: str, seed: int, legs: Sequence[LegGeometry], pep_x: float, aep_x: float,
-                   stance_height: float) -> list[tuple[float, float, float]]:
-    """Joint angles of every leg for the start mode, feet at stance height."""
+                   stance_height: float, mirror: bool = False) -> list[tuple[float, float, float]]:
+    """Joint angles of every leg for the start mode (mirrored: left and right swapped), feet at
+    stance height."""
     xs = start_feet(mode, seed, pep_x, aep_x)
+    if mirror:
+        xs = mirrored(xs)
     return [leg_ik(leg, x, -stance_height) for leg, x in zip(legs, xs)]

@@ -290,34 +290,54 @@ static void test_blocked_sliding_return_stroke_ends(void **state)
     assert_true(swing_ticks <= 31); /* and then at once */
 }
 
-/* Two contralateral legs (L2, R2) that start at the same x and hear each other's last
- * tick reach their PEPs in the same tick. Without rule 1 one tick ahead both lift in that
- * tick (neither can see the other coming) and swing together; with it the right leg waits
- * for the left one, and rule 1 then holds it through the left leg's swing: no overlap.
- * Returns the lift-off ticks and the left leg's touchdown tick. */
-static void contralateral_pair(int r1_yield, int *lo_left, int *lo_right, int *td_left)
+/* Two contralateral legs (L2, R2) that start at x_l_um and x_r_um (micrometres) and hear
+ * each other's last tick. Started close enough, they reach their PEPs in the same tick:
+ * without rule 1 one tick ahead both lift in that tick (neither can see the other coming)
+ * and swing together; with it the one that this tick takes less far past its PEP waits for
+ * the other, and rule 1 then holds it through the other's swing. Returns the lift-off ticks
+ * and the touchdown tick of the first to lift. */
+static void contralateral_pair(int r1_yield, int x_l_um, int x_r_um, int *lo_left,
+                               int *lo_right, int *td_first)
 {
     leg_t l, r;
     wn_neighbour_table_t nb_l, nb_r;
-    int k;
+    int k, td_l = -1, td_r = -1;
     memset(&nb_l, 0, sizeof(nb_l));
     memset(&nb_r, 0, sizeof(nb_r));
     leg_start(&l, WN_LEG_L2, 20, -110);
     leg_start(&r, WN_LEG_R2, 20, -110);
+    {
+        /* the start x to the micrometre */
+        wn_mmc_t m;
+        wn_vec2_t t;
+        t.z = MM(-110);
+        t.x = WN_Q16_MILLI(x_l_um) / 1000;
+        wn_mmc_init(&m, &l.a.cfg.geometry, l.a.cfg.geometry.q_rest);
+        (void)wn_mmc_inverse(&m, &l.a.cfg.geometry, t, 200, 1, l.q);
+        t.x = WN_Q16_MILLI(x_r_um) / 1000;
+        wn_mmc_init(&m, &r.a.cfg.geometry, r.a.cfg.geometry.q_rest);
+        (void)wn_mmc_inverse(&m, &r.a.cfg.geometry, t, 200, 1, r.q);
+    }
     l.a.cfg.coordination.r1_yield = (uint8_t)r1_yield;
     r.a.cfg.coordination.r1_yield = (uint8_t)r1_yield;
-    *lo_left = *lo_right = *td_left = -1;
-    for (k = 0; k < 400 && (*lo_right < 0 || *td_left < 0); k++) {
+    *lo_left = *lo_right = *td_first = -1;
+    for (k = 0; k < 400 && (*lo_right < 0 || *lo_left < 0 || *td_first < 0); k++) {
         wn_agent_output_t ol = leg_tick_nb(&l, 1, 100, &nb_l);
         wn_agent_output_t or_ = leg_tick_nb(&r, 1, 100, &nb_r);
         if (ol.own.swing && *lo_left < 0) {
             *lo_left = k;
         }
-        if (!ol.own.swing && *lo_left >= 0 && *td_left < 0) {
-            *td_left = k;
+        if (!ol.own.swing && *lo_left >= 0 && td_l < 0) {
+            td_l = k;
         }
         if (or_.own.swing && *lo_right < 0) {
             *lo_right = k;
+        }
+        if (!or_.own.swing && *lo_right >= 0 && td_r < 0) {
+            td_r = k;
+        }
+        if (*lo_left >= 0 && *lo_right >= 0) {
+            *td_first = *lo_left <= *lo_right ? td_l : td_r;
         }
         /* the bus: each hears the other's state of this tick at its next tick */
         nb_l.leg[WN_LEG_R2].state = or_.own;
@@ -327,18 +347,33 @@ static void contralateral_pair(int r1_yield, int *lo_left, int *lo_right, int *t
     }
 }
 
+/* The rule favours neither side: the leg further back (200 um) goes first, on the left and,
+ * mirrored, on the right; an exact tie (a mirror-symmetric start) lifts both, as the paper's
+ * rules alone do. */
 static void test_rule1_one_tick_ahead_parts_a_tie(void **state)
 {
-    int lo_l, lo_r, td_l;
+    const int behind[2][2] = {{19800, 20000}, {20000, 19800}}; /* left behind, right behind */
+    int lo_l, lo_r, td, side;
     (void)state;
-    contralateral_pair(0, &lo_l, &lo_r, &td_l);
+    contralateral_pair(3, 20000, 20000, &lo_l, &lo_r, &td);
     assert_true(lo_l > 0);
-    assert_int_equal(lo_r, lo_l); /* the tie: the same tick */
-    contralateral_pair(1, &lo_l, &lo_r, &td_l);
-    printf("contralateral tie: left lifts at tick %d, lands at %d; right lifts at %d\n", lo_l, td_l, lo_r);
-    assert_true(lo_l > 0);
-    assert_true(td_l > lo_l);
-    assert_true(lo_r >= td_l); /* after the left leg's return stroke, not with it */
+    assert_int_equal(lo_r, lo_l); /* exact tie: no side has priority */
+    for (side = 0; side < 2; side++) {
+        const int *x = behind[side];
+        contralateral_pair(0, x[0], x[1], &lo_l, &lo_r, &td);
+        assert_true(lo_l > 0);
+        assert_int_equal(lo_r, lo_l); /* the tie: the same tick */
+        contralateral_pair(3, x[0], x[1], &lo_l, &lo_r, &td);
+        printf("tie, %s leg 0.2 mm behind: left lifts at tick %d, right at %d, the first lands at %d\n",
+               side == 0 ? "left" : "right", lo_l, lo_r, td);
+        if (side == 0) {
+            assert_true(lo_l > 0 && td > lo_l);
+            assert_true(lo_r >= td); /* after the left leg's return stroke, not with it */
+        } else {
+            assert_true(lo_r > 0 && td > lo_r);
+            assert_true(lo_l >= td); /* mirrored */
+        }
+    }
 }
 
 static void sender_in_stance_at(wn_neighbour_table_t *nb, wn_leg_id_t sender, wn_q16_t pep)
@@ -353,8 +388,8 @@ static void sender_in_stance_at(wn_neighbour_table_t *nb, wn_leg_id_t sender, wn
 }
 
 /* The tick of rx's first lift-off beside a sender in stance at sender_pep (foot at 20 mm).
- * late >= 0: from tick late the sender looks about to lift (its gap half a millimetre, under
- * one tick of travel), lifts in tick late + 1 (rx hears it in the air from late + 2), swings
+ * late >= 0: from tick late the sender looks about to lift (5 mm behind its PEP, further past
+ * it than rx), lifts in tick late + 1 (rx hears it in the air from late + 2), swings
  * for 15 ticks and stands at sender_pep again. */
 static int first_liftoff(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep, int r1_yield,
                          int late)
@@ -369,7 +404,7 @@ static int first_liftoff(wn_leg_id_t rx, wn_leg_id_t sender, wn_q16_t sender_pep
         if (late < 0 || k < late || k >= late + 17) {
             sender_in_stance_at(&nb, sender, sender_pep);
         } else if (k < late + 2) {
-            sender_in_stance_at(&nb, sender, MM(20) - WN_Q16_MILLI(1) / 2);
+            sender_in_stance_at(&nb, sender, MM(25));
         } else {
             nb.leg[sender].state.swing = 1;
             nb.leg[sender].state.ground_contact = 0;
@@ -394,17 +429,22 @@ static void test_yield_waits_at_most_r1_yield_ticks(void **state)
     int free_lo, n;
     (void)state;
     for (n = 1; n <= 3; n += 2) {
-        /* R2 waits for L2 (left before right) and for R3 (caudal before rostral) */
+        /* a sender 5 mm behind its PEP (its foot at 20 mm, its PEP at 25: 6 mm past it when
+         * it lifts, further than the leg is past its own): R2 waits for its partner L2, L2 for
+         * R2 alike, R2 for R3 (caudal first) */
         free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40), n);
         assert_true(free_lo > 0);
-        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(20), n), free_lo + n);
-        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(-40), n);
-        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(20), n), free_lo + n);
-        /* L2 does not wait for R2, nor R2 for its rostral neighbour R1 */
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(25), n), free_lo + n);
         free_lo = first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(-40), n);
-        assert_int_equal(first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(20), n), free_lo);
+        assert_int_equal(first_liftoff_with(WN_LEG_L2, WN_LEG_R2, MM(25), n), free_lo + n);
+        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(-40), n);
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R3, MM(25), n), free_lo + n);
+        /* R2 does not wait for its rostral neighbour R1, nor for a partner that its lift takes
+         * less far past its PEP (gap of one tick of travel: 0 past it) */
         free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(-40), n);
         assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_R1, MM(20), n), free_lo);
+        free_lo = first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(-40), n);
+        assert_int_equal(first_liftoff_with(WN_LEG_R2, WN_LEG_L2, MM(19), n), free_lo);
     }
 }
 

@@ -134,11 +134,12 @@ static void test_rule1_neighbours_only(void **state)
     }
 }
 
-/* One tick of the receiver: is a sender with priority about to lift (sender_lifting)? */
+/* One tick of the receiver: is its caudal leg (sender_lifting) or its partner (partner_over
+ * >= 0) about to lift? */
 static int lifting_after(rx_t *r, const wn_neighbour_table_t *nb, wn_q16_t v)
 {
     wn_coordination_step(&r->c, &r->cfg, nb, v);
-    return r->c.sender_lifting;
+    return r->c.sender_lifting || r->c.partner_over >= 0;
 }
 
 /* Rule 1 one tick ahead, asked once of a fresh receiver (no gap heard before). */
@@ -155,8 +156,8 @@ static int yield_once(wn_leg_id_t leg, const wn_neighbour_table_t *nb, wn_q16_t 
 
 /* Rule 1 one tick ahead: a sender in stance whose gap to its broadcast PEP closes within one
  * tick is about to lift (with no gap heard before: one tick of stance travel, v dt = 1.2 mm
- * at 0.12 m/s); only the legs it has priority over wait (its rostral neighbour; for a left
- * sender its right partner). */
+ * at 0.12 m/s); its rostral neighbour and its partner on either side hear it (whether the
+ * partner waits is the agent's comparison of the two overshoots, test_agent.c). */
 static void test_rule1_yield_priority(void **state)
 {
     wn_neighbour_table_t nb;
@@ -164,14 +165,25 @@ static void test_rule1_yield_priority(void **state)
     (void)state;
     neutral(&nb);
     nb.leg[WN_LEG_L2].state = near;
-    assert_int_equal(YIELD1(WN_LEG_R2, &nb, V_MID), 1); /* left before right */
+    assert_int_equal(YIELD1(WN_LEG_R2, &nb, V_MID), 1); /* the partner */
     assert_int_equal(YIELD1(WN_LEG_L1, &nb, V_MID), 1); /* caudal before rostral */
     assert_int_equal(YIELD1(WN_LEG_L3, &nb, V_MID), 0); /* L2 is L3's rostral leg */
     assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0); /* no neighbour of R1 */
-    /* a right sender holds no left leg; the right leg's caudal neighbour does */
+    {
+        /* the partner's overshoot: one tick of travel (1.2 mm) less its gap (1 mm) */
+        rx_t r;
+        rx_init(&r, WN_LEG_R2);
+        r.cfg.coordination.r1_yield = 1;
+        (void)lifting_after(&r, &nb, V_MID);
+        assert_int_equal(r.c.sender_lifting, 0);
+        assert_true(r.c.travel >= 78 && r.c.travel <= 79); /* 1.2 mm = 78.6 LSB */
+        assert_true(r.c.partner_over >= r.c.travel - MM(1) - 1 &&
+                    r.c.partner_over <= r.c.travel - MM(1) + 1);
+    }
+    /* the same on the right: its partner and its rostral neighbour hear it */
     neutral(&nb);
     nb.leg[WN_LEG_R2].state = near;
-    assert_int_equal(YIELD1(WN_LEG_L2, &nb, V_MID), 0);
+    assert_int_equal(YIELD1(WN_LEG_L2, &nb, V_MID), 1);
     assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 1);
     /* one tick of travel and no more; faster walking looks further ahead */
     nb.leg[WN_LEG_R2].state = far;

@@ -12,9 +12,10 @@
  *   4 caudally directed targeting: the AEP follows the rostral leg's position (LC,
  *     linear in v), clipped in the positive range
  * PEP = default + influences 1-3, clipped; AEP = default + influence 4. Metres, Q16.
- * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether a sender whose
- * rule 1 inhibits this leg (its caudal leg; for a right leg also the left one) starts its
- * return stroke in this tick; the agent then waits, at most r1_yield ticks in a row.
+ * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether the caudal leg
+ * starts its return stroke in this tick, partner_over how far past its PEP the contralateral
+ * partner's lift in this tick takes it; the agent waits for the caudal leg, and for a partner
+ * further past its PEP than itself, at most r1_yield ticks in a row.
  * A neighbour held back as far as it can be (an addition): neighbour_must_lift says that one
  * lifts now, stance_left how long until it must; a return stroke hurries to land before then.
  */
@@ -35,11 +36,15 @@ typedef struct {
     wn_q16_t yield_gap[2];    /* rule 1 one tick ahead: foot_x - pep_x last heard from the
                                * caudal [0] and the contralateral [1] sender, m */
     uint8_t yield_seen[2];    /* 1 = that gap is from the last tick, in stance */
-    uint8_t sender_lifting;   /* 1 = a sender with priority over this leg (caudal over rostral,
-                               * left over right) is about to start its return stroke: in
-                               * stance, and the gap between its foot and the PEP it broadcast
-                               * closes within one tick (at its last tick's rate, at least
-                               * v dt); 0 when r1_yield is off or that rule 1 weight is 0 */
+    uint8_t sender_lifting;   /* 1 = the caudal leg (it goes before its rostral neighbour) is
+                               * about to start its return stroke: in stance, and the gap
+                               * between its foot and the PEP it broadcast closes within one
+                               * tick (at its last tick's rate, at least v dt); 0 when r1_yield
+                               * is off or that rule 1 weight is 0 */
+    wn_q16_t partner_over;    /* the contralateral partner about to lift in the same way: how
+                               * far past its PEP this tick takes it (closing - gap), m; -1 if
+                               * it is not, or r1_yield or r1_contra is 0 */
+    wn_q16_t travel;          /* one tick of stance travel at this tick's v, v dt, m */
     uint8_t neighbour_must_lift; /* 1 = a neighbour in stance has its PEP at pep_min_x and its
                                   * foot within v dt of it: it lifts now, whatever holds it */
     wn_q16_t stance_left;     /* the power stroke left to the neighbour that must lift soonest:

@@ -165,7 +165,9 @@ class Agent:
         pep_reached = ((not swing) and walk and foot[0] <= pep_x and
                        (not self.after_block or foot[0] <= self.block_x - p["blocked_back"]))
         # rule 1 one tick ahead: wait, at most r1_yield ticks in a row, for a sender about to lift
-        if pep_reached and self.coord.sender_lifting and self.yielded < cfg["coordination"]["r1_yield"]:
+        if (pep_reached and self.yielded < cfg["coordination"]["r1_yield"] and
+                (self.coord.sender_lifting or
+                 self.coord.partner_over > pep_x - foot[0] - self.yielded * self.coord.travel)):
             pep_reached, self.yielded = False, self.yielded + 1
         else:
             self.yielded = 0

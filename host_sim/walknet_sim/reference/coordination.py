@@ -38,11 +38,6 @@ def _in_stance(s):
     return not _get(s, "swing") and bool(_get(s, "ground_contact"))
 
 
-def _is_right(leg):
-    """A right leg (R1..R3): it waits for its left partner, not the other way round."""
-    return LEGS[leg].startswith("R")
-
-
 def stance_fraction(cfg, foot_x):
     """How far a sender is through its stance: 0 at the default AEP, 1 at the default PEP."""
     m = cfg["movement"]
@@ -130,7 +125,9 @@ class Coordination:
         self.pep_x = cfg["movement"]["pep_x"]
         self.aep_x = cfg["movement"]["aep_x"]
         self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
-        self.sender_lifting = False    # rule 1 one tick ahead: see _sender_lifting()
+        self.sender_lifting = False    # rule 1 one tick ahead: see _senders_lifting()
+        self.partner_over = -1.0       # m, the partner's overshoot if it lifts now
+        self.travel = 0.0              # m, v dt of this tick
         self.neighbour_must_lift = False  # a neighbour lifts now, whatever holds it: _must_lift()
         self.stance_left = -1.0  # s until a neighbour held back at pep_min_x must lift: step()
 
@@ -167,7 +164,8 @@ class Coordination:
         self.aep_x = max(m["aep_x"] + s[3], c["pep_min_x"] + c["min_step"])
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
-        self.sender_lifting = self._sender_lifting(e_cau, e_con if _is_right(leg) else None, v)
+        self.travel = self._travel(v)
+        self.sender_lifting, self.partner_over = self._senders_lifting(e_cau, e_con, v)
         self.neighbour_must_lift = any(self._must_lift(e, v) for e in (e_cau, e_ros, e_con))
         gaps = [max(_get(e, "foot_x") - _get(e, "pep_x"), 0.0) for e in (e_cau, e_ros, e_con) if self._held_back(e)]
         # stance_left of coordination.c: the nearest held-back neighbour's travel over v
@@ -188,25 +186,27 @@ class Coordination:
         of its PEP."""
         return self._held_back(s) and _get(s, "foot_x") - _get(s, "pep_x") <= self._travel(v)
 
-    def _lifts_now(self, k, s, v, w):
-        """The sender, in stance, closes the gap between its foot and the PEP it broadcast
-        within one tick: at the rate it closed in the last tick, at least v dt. k: its slot
-        in the gap memory; w: the weight of the rule 1 anticipated (0: off)."""
+    def _lift_over(self, k, s, v, w):
+        """sender_lift_over of coordination.c: if the sender, in stance, closes the gap
+        between its foot and the PEP it broadcast within one tick (at the rate it closed in the
+        last tick, at least v dt), how far past its PEP that takes it, closing - gap; else -1.
+        k: its slot in the gap memory; w: the weight of the rule 1 anticipated (0: off)."""
         if s is None or not _in_stance(s):
             self.yield_gap[k] = None
-            return False
+            return -1.0
         gap = _get(s, "foot_x") - _get(s, "pep_x")
         closing = self._travel(v)
         if self.yield_gap[k] is not None:
             closing = max(closing, self.yield_gap[k] - gap)
         self.yield_gap[k] = gap
-        return w != 0.0 and gap <= closing
+        return closing - gap if (w != 0.0 and gap <= closing) else -1.0
 
-    def _sender_lifting(self, e_cau, e_con, v):
-        """sender_lifting of coordination.c: a sender with priority over this leg (its caudal
-        leg e_cau; for a right leg also the left one, e_con) is about to lift; False when
-        r1_yield is off. Both every tick, so that their gaps stay current."""
+    def _senders_lifting(self, e_cau, e_con, v):
+        """senders_lifting of coordination.c: (sender_lifting, partner_over) from the caudal
+        leg e_cau and the contralateral partner e_con; off when r1_yield is 0. Both every
+        tick, so that their gaps stay current."""
         c = self.cfg["coordination"]
-        cau = self._lifts_now(0, e_cau, v, c["r1_ipsi"])
-        con = self._lifts_now(1, e_con, v, c["r1_contra"])
-        return bool(c["r1_yield"]) and (cau or con)
+        cau = self._lift_over(0, e_cau, v, c["r1_ipsi"])
+        con = self._lift_over(1, e_con, v, c["r1_contra"])
+        on = bool(c["r1_yield"])
+        return on and cau >= 0.0, con if on else -1.0
