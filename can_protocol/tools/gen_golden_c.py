@@ -50,7 +50,8 @@ def main(argv):
         r, q = v["raw"], v["q16"]
         leg = "WN_LEG_" + m.group(1)
         out.append(f'    {{{leg}, {r["ALIVE"]}u, {{{r["SWING"]}u, {r["GROUND_CONTACT"]}u, {q["FOOT_X"]}, '
-                   f'{q["FOOT_Z"]}, {q["PEP_X"]}, {r["TIME_SINCE_TOUCHDOWN"]}u}}, {cbytes(v["data"])}}},')
+                   f'{q["FOOT_Z"]}, {q["PEP_X"]}, {r["TIME_SINCE_TOUCHDOWN"]}u, {r["HELD_BACK"]}u}}, '
+                   f'{cbytes(v["data"])}}},')
         n_ls += 1
     out += ["};", f"#define WN_GOLDEN_LEG_STATE_COUNT {n_ls}", "",
             "typedef struct { uint8_t counter; wn_body_command_t cmd; uint8_t data[3]; } wn_golden_body_command_t;",

@@ -89,10 +89,13 @@ def messages():
             sg("FOOT_X", 6, 13, True, 0.0001, 0, -0.4, 0.4, "m", rx),
             sg("FOOT_Z", 19, 13, True, 0.0001, 0, -0.4, 0.4, "m", rx),
             sg("PEP_X", 32, 13, True, 0.0001, 0, -0.4, 0.4, "m", rx),
+            sg("HELD_BACK", 45, 1, False, 1, 0, 0, 1, "", rx),
             sg("TIME_SINCE_TOUCHDOWN", 48, 16, False, 0.001, 0, 0, 65.535, "s", rx),
         ], f"State of leg {leg} every control tick (coordination input of its neighbours, Fig 5); "
-           "tarsus relative to its hip, x forward, z up; ALIVE +1 per frame.",
-            CYCLE_MS["LEG_STATE"], {"SWING": {0: "stance", 1: "swing"}}))
+           "tarsus relative to its hip, x forward, z up; HELD_BACK: its PEP at its own most "
+           "posterior position; ALIVE +1 per frame.",
+            CYCLE_MS["LEG_STATE"], {"SWING": {0: "stance", 1: "swing"},
+                                    "HELD_BACK": {0: "free", 1: "at_most_posterior"}}))
     for leg in LEGS:
         out.append((can_id(F_DIAGNOSTICS, leg), f"DIAGNOSTICS_{leg}", 8, leg, [
             sg("DROP_DLC", 0, 8, False, 1, 0, 0, 255, "", "BODY"),

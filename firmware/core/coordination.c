@@ -37,8 +37,9 @@
  * has waited, so that the comparison stays the one of the tick in which it reached its PEP).
  * An exact tie (a mirror-symmetric start) waits on neither side, as without the rule.
  * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
- * stroke, its PEP at the most posterior position (pep_min_x, where no rule can hold it back
- * any longer) and its foot within one tick of stance travel of it. stance_left: how long,
+ * stroke, its PEP at its most posterior position (its own pep_min_x, where no rule can hold it
+ * back any longer: it says so in its frame, held_back) and its foot within one tick of stance
+ * travel of it. stance_left: how long,
  * s, until the first such neighbour must lift, (foot_x - pep_x) / v, so that a return
  * stroke can hurry to land before it (leg_movement.c, an addition).
  * Units: metres, m/s, Q16; the band-pass time constants in Q16 ms.
@@ -152,24 +153,25 @@ static wn_q16_t sender_lift_over(wn_coordination_t *c, int k, const wn_leg_state
 }
 
 /* Is the neighbour s (0: none) held back as far as it can be: in its power stroke with its
- * PEP at the most posterior position (pep_min_x)? */
-static int held_back(const wn_coordination_params_t *p, const wn_leg_state_t *s)
+ * PEP at its own most posterior position? It says so itself (HELD_BACK): its pep_min_x is its
+ * own configuration, which need not be this leg's. */
+static int held_back(const wn_leg_state_t *s)
 {
-    return s != 0 && sender_in_stance(s) && s->pep_x <= p->pep_min_x;
+    return s != 0 && sender_in_stance(s) && s->held_back;
 }
 
 /* Does the neighbour s have to start its return stroke now, whatever holds it? */
-static int must_lift(const wn_coordination_params_t *p, const wn_leg_state_t *s, wn_q16_t travel)
+static int must_lift(const wn_leg_state_t *s, wn_q16_t travel)
 {
-    return held_back(p, s) && wn_sub(s->foot_x, s->pep_x) <= travel;
+    return held_back(s) && wn_sub(s->foot_x, s->pep_x) <= travel;
 }
 
 /* The smaller of gap, the stance travel left so far (m, -1: no neighbour held back yet), and
  * that of the neighbour s if it is held back, foot_x - pep_x, at least 0. */
-static wn_q16_t nearer(const wn_coordination_params_t *p, wn_q16_t gap, const wn_leg_state_t *s)
+static wn_q16_t nearer(wn_q16_t gap, const wn_leg_state_t *s)
 {
     wn_q16_t g;
-    if (!held_back(p, s)) {
+    if (!held_back(s)) {
         return gap;
     }
     g = wn_max(wn_sub(s->foot_x, s->pep_x), 0);
@@ -179,10 +181,10 @@ static wn_q16_t nearer(const wn_coordination_params_t *p, wn_q16_t gap, const wn
 /* stance_left (s, Q16): the travel left to the nearest held-back neighbour over v; -1 if none,
  * or v below 1 mm/s (a leg standing still has no stance to run out of). One divide for the
  * three neighbours: wn_div is monotonic in its dividend, so it is the smallest of theirs. */
-static wn_q16_t stance_left(const wn_coordination_params_t *p, const wn_leg_state_t *cau,
-                            const wn_leg_state_t *ros, const wn_leg_state_t *con, wn_q16_t v)
+static wn_q16_t stance_left(const wn_leg_state_t *cau, const wn_leg_state_t *ros,
+                            const wn_leg_state_t *con, wn_q16_t v)
 {
-    const wn_q16_t gap = nearer(p, nearer(p, nearer(p, -1, cau), ros), con);
+    const wn_q16_t gap = nearer(nearer(nearer(-1, cau), ros), con);
     return (gap < 0 || v < WN_Q16_MILLI(1)) ? -1 : wn_div(gap, v);
 }
 
@@ -267,9 +269,9 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
     travel = tick_travel(cfg, v);
     c->travel = travel;
     senders_lifting(c, cfg, cau, con, travel);
-    c->neighbour_must_lift = (uint8_t)(must_lift(p, cau, travel) || must_lift(p, ros, travel) ||
-                                       must_lift(p, con, travel));
-    c->stance_left = stance_left(p, cau, ros, con, v);
+    c->neighbour_must_lift = (uint8_t)(must_lift(cau, travel) || must_lift(ros, travel) ||
+                                       must_lift(con, travel));
+    c->stance_left = stance_left(cau, ros, con, v);
     /* The paper clips influence 4 in the positive range only; its negative range is bounded
      * here by the workspace, so that no sender (a bad foot value, a very high v) can pull the
      * AEP behind the most posterior PEP and leave no stroke: AEP >= pep_min_x + min_step. */

@@ -182,6 +182,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     out->own.foot_x = foot.x;
     out->own.foot_z = foot.z;
     out->own.pep_x = a->coord.pep_x;
+    out->own.held_back = (uint8_t)(a->coord.pep_x <= cfg->coordination.pep_min_x);
     out->own.ms_since_touchdown =
         since >= WN_MS_SINCE_TOUCHDOWN_MAX ? WN_MS_SINCE_TOUCHDOWN_MAX : (uint16_t)since;
     out->aep_x = a->coord.aep_x;

@@ -56,6 +56,7 @@ void wn_can_pack_leg_state(uint8_t data[8], const wn_leg_state_t *s, uint8_t ali
     m.foot_z = (int16_t)wn_can_length_to_raw(s->foot_z);
     m.pep_x = (int16_t)wn_can_length_to_raw(s->pep_x);
     m.time_since_touchdown = s->ms_since_touchdown;
+    m.held_back = (uint8_t)(s->held_back ? 1u : 0u);
     (void)walknet_dbc_leg_state_l1_pack(data, &m, 8u);
 }
 
@@ -77,6 +78,7 @@ int wn_can_unpack_leg_state(const uint8_t data[8], wn_leg_state_t *s, uint8_t *a
     s->foot_z = wn_can_raw_to_length(m.foot_z);
     s->pep_x = wn_can_raw_to_length(m.pep_x);
     s->ms_since_touchdown = m.time_since_touchdown;
+    s->held_back = m.held_back;
     *alive = m.alive;
     return 0;
 }

@@ -2,7 +2,7 @@
 
 can.log is candump -L text, "(12.340000) vcan0 021#CD1E80DA701E0000", one frame a line, with
 simulation-time stamps. The LEG_STATE_<leg> frames (can_protocol/walknet.dbc) carry each leg's
-SWING, GROUND_CONTACT, FOOT_X, FOOT_Z, PEP_X (m), TIME_SINCE_TOUCHDOWN (s) and an ALIVE counter;
+SWING, GROUND_CONTACT, FOOT_X, FOOT_Z, PEP_X (m), HELD_BACK, TIME_SINCE_TOUCHDOWN (s) and an ALIVE counter;
 the frames a leg sends in one control tick share one timestamp, so the distinct timestamps are
 the ticks. From those series the same gait metrics are computed as from the trace
 (analysis.metrics_from_series), then compare_with_trace() checks them metric by metric:
@@ -299,7 +299,8 @@ def write_log_from_series(path: str | Path, s: GaitSeries, dbc_path=None,
                     "GROUND_CONTACT": int(s.contact[i, k]) if s.contact is not None else 0,
                     "ALIVE": k % 16, "FOOT_X": float(s.foot_x[i, k]),
                     "FOOT_Z": float(s.foot_z[i, k]), "PEP_X": float(s.pep[i, k]),
-                    "TIME_SINCE_TOUCHDOWN": tstd}
+                    "TIME_SINCE_TOUCHDOWN": tstd,
+                    "HELD_BACK": 0}  # a series has no configuration to say it
             vals = {n: _clip(msg.get_signal_by_name(n), v) for n, v in vals.items()}
             lines.append(format_line(t, msg.frame_id, msg.encode(vals), channel))
     Path(path).write_text("\n".join(lines) + "\n", encoding="ascii")

@@ -284,7 +284,8 @@ class LegNode:
 
 def _leg_state(s) -> dict:
     return dict(swing=int(s.swing), ground_contact=int(s.ground_contact), foot_x=from_q16(s.foot_x),
-                foot_z=from_q16(s.foot_z), pep_x=from_q16(s.pep_x), ms_since_touchdown=int(s.ms_since_touchdown))
+                foot_z=from_q16(s.foot_z), pep_x=from_q16(s.pep_x), ms_since_touchdown=int(s.ms_since_touchdown),
+                held_back=int(s.held_back))
 
 
 def six_nodes(fw: Optional[Firmware] = None, now_ms: int = 0) -> list[LegNode]:

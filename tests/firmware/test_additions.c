@@ -89,6 +89,7 @@ static void neighbour_that_must_lift(wn_neighbour_table_t *nb, const wn_config_t
     nb->leg[WN_LEG_L2].state.ground_contact = 1;
     nb->leg[WN_LEG_L2].state.pep_x = cfg->coordination.pep_min_x;
     nb->leg[WN_LEG_L2].state.foot_x = cfg->coordination.pep_min_x;
+    nb->leg[WN_LEG_L2].state.held_back = 1;
     nb->leg[WN_LEG_L2].state.foot_z = MM(-110);
 }
 

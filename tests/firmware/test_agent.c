@@ -227,6 +227,7 @@ static void test_held_leg_gives_way_to_a_neighbour_that_must_lift(void **state)
     nb.leg[WN_LEG_L2].state.ground_contact = 1;
     nb.leg[WN_LEG_L2].state.pep_x = l.a.cfg.coordination.pep_min_x;
     nb.leg[WN_LEG_L2].state.foot_x = l.a.cfg.coordination.pep_min_x;
+    nb.leg[WN_LEG_L2].state.held_back = 1;
     nb.leg[WN_LEG_L2].state.foot_z = MM(-110);
     for (k = 1; k <= 80; k++) { /* 0.8 s held */
         memcpy(l.q, held, sizeof(held));

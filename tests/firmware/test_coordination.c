@@ -483,9 +483,9 @@ static wn_q16_t r2_receiver(rx_t *a)
 }
 
 /* neighbour_must_lift: a neighbour (caudal, rostral or contralateral) in stance whose PEP is
- * at pep_min_x and whose foot is within one tick of stance travel (v dt) of it; not one
- * whose PEP is above the limit, whose foot is further ahead, that swings, or that is no
- * neighbour. */
+ * at its most posterior position (it says so: held_back) and whose foot is within one tick of
+ * stance travel (v dt) of it; not one whose PEP is above its limit, whose foot is further
+ * ahead, that swings, or that is no neighbour. */
 static void test_neighbour_must_lift(void **state)
 {
     const wn_q16_t travel = V_MID * 10 / 1000; /* v dt at 10 ms */
@@ -497,6 +497,7 @@ static void test_neighbour_must_lift(void **state)
     for (i = 0; i < 3; i++) {
         neutral(&nb);
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 1;
         nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim + travel;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 1);
@@ -505,16 +506,19 @@ static void test_neighbour_must_lift(void **state)
         assert_int_equal(a.c.neighbour_must_lift, 0);
         nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim;
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim + MM(1);
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 0;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 0);
         nb.leg[R2_NEIGHBOURS[i]].state = swinging();
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 1;
         nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.neighbour_must_lift, 0);
     }
     neutral(&nb); /* L1 and L3 are no neighbours of R2 */
     nb.leg[WN_LEG_L1].state.pep_x = nb.leg[WN_LEG_L3].state.pep_x = lim;
+    nb.leg[WN_LEG_L1].state.held_back = nb.leg[WN_LEG_L3].state.held_back = 1;
     nb.leg[WN_LEG_L1].state.foot_x = nb.leg[WN_LEG_L3].state.foot_x = lim;
     wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
     assert_int_equal(a.c.neighbour_must_lift, 0);
@@ -535,6 +539,7 @@ static void test_stance_left(void **state)
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.stance_left, -1);
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 1;
         nb.leg[R2_NEIGHBOURS[i]].state.foot_x = lim + MM(22);
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         want = wn_div(MM(22), V_MID);
@@ -548,16 +553,19 @@ static void test_stance_left(void **state)
         assert_int_equal(a.c.stance_left, -1);
         /* a PEP not yet at the limit can still be held back: no hurry for it */
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim + MM(1);
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 0;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.stance_left, -1);
         nb.leg[R2_NEIGHBOURS[i]].state = swinging();
         nb.leg[R2_NEIGHBOURS[i]].state.pep_x = lim;
+        nb.leg[R2_NEIGHBOURS[i]].state.held_back = 1;
         wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
         assert_int_equal(a.c.stance_left, -1);
     }
     /* two at the limit: the sooner one counts */
     neutral(&nb);
     nb.leg[WN_LEG_R1].state.pep_x = nb.leg[WN_LEG_L2].state.pep_x = lim;
+    nb.leg[WN_LEG_R1].state.held_back = nb.leg[WN_LEG_L2].state.held_back = 1;
     nb.leg[WN_LEG_R1].state.foot_x = lim + MM(30);
     nb.leg[WN_LEG_L2].state.foot_x = lim + MM(10);
     wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
@@ -565,8 +573,33 @@ static void test_stance_left(void **state)
     /* L1 and L3 are no neighbours of R2 */
     neutral(&nb);
     nb.leg[WN_LEG_L1].state.pep_x = nb.leg[WN_LEG_L3].state.pep_x = lim;
+    nb.leg[WN_LEG_L1].state.held_back = nb.leg[WN_LEG_L3].state.held_back = 1;
     nb.leg[WN_LEG_L1].state.foot_x = nb.leg[WN_LEG_L3].state.foot_x = lim;
     wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_int_equal(a.c.stance_left, -1);
+}
+
+/* A neighbour's limit is its own: one configured with a PEP limit 10 mm in front of this
+ * leg's is held back there (it says so), and one whose PEP is behind this leg's limit but not
+ * at its own is not. The receiver never compares with its own pep_min_x. */
+static void test_held_back_is_the_senders_own(void **state)
+{
+    rx_t a;
+    const wn_q16_t lim = r2_receiver(&a);
+    wn_neighbour_table_t nb;
+    (void)state;
+    neutral(&nb);
+    nb.leg[WN_LEG_R3].state.pep_x = lim + MM(10);
+    nb.leg[WN_LEG_R3].state.foot_x = lim + MM(10);
+    nb.leg[WN_LEG_R3].state.held_back = 1;
+    wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_int_equal(a.c.neighbour_must_lift, 1);
+    assert_int_equal(a.c.stance_left, 0);
+    nb.leg[WN_LEG_R3].state.pep_x = lim - MM(5);
+    nb.leg[WN_LEG_R3].state.foot_x = lim - MM(5);
+    nb.leg[WN_LEG_R3].state.held_back = 0;
+    wn_coordination_step(&a.c, &a.cfg, &nb, V_MID);
+    assert_int_equal(a.c.neighbour_must_lift, 0);
     assert_int_equal(a.c.stance_left, -1);
 }
 
@@ -574,6 +607,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neighbour_relations),
+        cmocka_unit_test(test_held_back_is_the_senders_own),
         cmocka_unit_test(test_rule1_neighbours_only),
         cmocka_unit_test(test_rule1_yield_priority),
         cmocka_unit_test(test_rule1_yield_follows_the_gap),

@@ -95,6 +95,7 @@ static void load_table(wn_neighbour_table_t *nb, const cv_row_t *row)
         nb->leg[i].state.foot_z = row->nb[i].foot_z;
         nb->leg[i].state.pep_x = row->nb[i].pep_x;
         nb->leg[i].state.ms_since_touchdown = row->nb[i].ms;
+        nb->leg[i].state.held_back = row->nb[i].held;
     }
 }
 

@@ -38,7 +38,7 @@ def step(dt: int = 10) -> bytes:
 
 def leg_state(leg: str, alive: int, swing: int, x: float) -> dict:
     return {"SWING": swing, "GROUND_CONTACT": 1 - swing, "ALIVE": alive & 15, "FOOT_X": x,
-            "FOOT_Z": -0.11, "PEP_X": -0.04, "TIME_SINCE_TOUCHDOWN": 0.2}
+            "FOOT_Z": -0.11, "PEP_X": -0.04, "HELD_BACK": 0, "TIME_SINCE_TOUCHDOWN": 0.2}
 
 
 def node_walk(leg: int, ticks: int, speed: float = 0.12, extra=None) -> bytes:
@@ -99,7 +99,7 @@ def codec_seeds() -> dict[str, bytes]:
     ls = DB.get_message_by_name("LEG_STATE_L1")
     seeds["leg_state_extremes"] = bytes([8]) + ls.encode(
         {"SWING": 1, "GROUND_CONTACT": 0, "ALIVE": 15, "FOOT_X": 0.4, "FOOT_Z": -0.4, "PEP_X": -0.4,
-         "TIME_SINCE_TOUCHDOWN": 65.535})
+         "HELD_BACK": 1, "TIME_SINCE_TOUCHDOWN": 65.535})
     return seeds
 
 

@@ -60,7 +60,7 @@ def test_agreed_signal_names_and_units(db):
     for leg in LEGS:
         ls = db.get_message_by_name(f"LEG_STATE_{leg}")
         assert {s.name for s in ls.signals} == {"SWING", "GROUND_CONTACT", "FOOT_X", "FOOT_Z", "PEP_X",
-                                                "TIME_SINCE_TOUCHDOWN", "ALIVE"}
+                                                "HELD_BACK", "TIME_SINCE_TOUCHDOWN", "ALIVE"}
         assert ls.get_signal_by_name("ALIVE").length == 4
         for name in ("FOOT_X", "FOOT_Z", "PEP_X"):
             s = ls.get_signal_by_name(name)

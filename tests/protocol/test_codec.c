@@ -87,7 +87,7 @@ static void test_length_saturates_at_dbc_range(void **st)
 /* A LEG_STATE payload with FOOT_X raw 4001 (just beyond 0.4 m) is refused. */
 static void test_unpack_refuses_out_of_range(void **st)
 {
-    wn_leg_state_t s = {0, 0, 0, 0, 0, 0};
+    wn_leg_state_t s = {0, 0, 0, 0, 0, 0, 0};
     wn_leg_state_t before;
     uint8_t d[8], alive = 0;
     (void)st;

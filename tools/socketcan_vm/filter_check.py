@@ -44,7 +44,7 @@ def frames(db) -> dict[str, list[can.Message]]:
                                          data=body.encode({"WALK": 0, "SPEED": 0.0, "COUNTER": i % 16})))
         out["needed"].append(can.Message(arbitration_id=ls.frame_id, is_extended_id=False, data=ls.encode(
             {"SWING": 0, "GROUND_CONTACT": 1, "ALIVE": i % 16, "FOOT_X": 0.0, "FOOT_Z": -0.1,
-             "PEP_X": -0.05, "TIME_SINCE_TOUCHDOWN": 0.0})))
+             "PEP_X": -0.05, "HELD_BACK": 0, "TIME_SINCE_TOUCHDOWN": 0.0})))
         for leg in ("L2", "L3", "R1", "R2", "R3"):
             for kind in ("HEARTBEAT", "DIAGNOSTICS"):
                 m = db.get_message_by_name(f"{kind}_{leg}")

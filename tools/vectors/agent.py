@@ -38,12 +38,12 @@ def scripted(t_ms, period_ms, phase, duty):
         f = ph / duty
         x = 0.040 - 0.080 * f
         return {"swing": 0, "ground_contact": 1, "foot_x": x, "foot_z": -0.110,
-                "pep_x": -0.040, "ms_since_touchdown": int(ph * period_ms)}
+                "pep_x": -0.040, "ms_since_touchdown": int(ph * period_ms), "held_back": 0}
     f = (ph - duty) / (1.0 - duty)
     x = -0.040 + 0.080 * f
     return {"swing": 1, "ground_contact": 0, "foot_x": x,
             "foot_z": -0.110 + 0.04 * math.sin(math.pi * f),
-            "pep_x": -0.040, "ms_since_touchdown": min(int(ph * period_ms), 0xFFFF)}
+            "pep_x": -0.040, "ms_since_touchdown": min(int(ph * period_ms), 0xFFFF), "held_back": 0}
 
 
 # The config fields that are integers in wn_config_t (compared exactly); every other number

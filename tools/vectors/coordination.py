@@ -77,7 +77,8 @@ def sender(leg, recv, t_ms, v):
     # stroke range differs per leg and per cycle: sometimes past the defaults
     front = 0.040 + (0.022, -0.006, 0.010, 0.0, -0.012, 0.018)[(leg + cyc) % 6]
     back = -0.040 + (0.0, -0.015, 0.008, -0.028, 0.012, -0.004)[(leg + 2 * cyc) % 6]
-    st = {"foot_z": -0.110, "pep_x": back}
+    # held back: a sender whose PEP is at the default pep_min_x (-0.060) says so
+    st = {"foot_z": -0.110, "pep_x": back, "held_back": 1 if back <= -0.060 else 0}
     if ph < duty:
         f = ph / duty
         st["foot_x"] = front + (back - front) * f
@@ -179,7 +180,7 @@ def main(out):
         vals = ", ".join(str(q16(cf[part][name])) for cf in cfgs)
         w(f"static const int32_t CV_CFG_{name.upper()}[CV_NRECV] = {{{vals}}};")
     w(f"#define CV_CFG_CONTROL_PERIOD_MS {cfgs[0]['movement']['control_period_ms']}")
-    w("typedef struct { uint8_t valid, swing, gc; int32_t foot_x, foot_z, pep_x; uint16_t ms; } cv_nb_t;")
+    w("typedef struct { uint8_t valid, swing, gc; int32_t foot_x, foot_z, pep_x; uint16_t ms; uint8_t held; } cv_nb_t;")
     w("typedef struct { int32_t v; cv_nb_t nb[6]; int32_t shift[4], pep_x, aep_x; uint16_t flags; "
       "uint8_t yield; } cv_row_t;")
     w("static const uint8_t CV_RECV[CV_NRECV] = {%s};" % ",".join(map(str, RECEIVERS)))
@@ -189,10 +190,10 @@ def main(out):
         w("{")
         for v, nb, sh, pep, aep, fl, yd in rows:
             nbs = ",".join(
-                "{%d,%d,%d,%d,%d,%d,%d}" % (e["valid"], e["state"]["swing"],
-                                            e["state"]["ground_contact"], q16(e["state"]["foot_x"]),
-                                            q16(e["state"]["foot_z"]), q16(e["state"]["pep_x"]),
-                                            e["state"]["ms_since_touchdown"])
+                "{%d,%d,%d,%d,%d,%d,%d,%d}" % (e["valid"], e["state"]["swing"],
+                                               e["state"]["ground_contact"], q16(e["state"]["foot_x"]),
+                                               q16(e["state"]["foot_z"]), q16(e["state"]["pep_x"]),
+                                               e["state"]["ms_since_touchdown"], e["state"]["held_back"])
                 for e in nb)
             w("{%d,{%s},{%s},%d,%d,%du,%d}," % (q16(v), nbs, ",".join(str(q16(s)) for s in sh),
                                               q16(pep), q16(aep), fl, yd))

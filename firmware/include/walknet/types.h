@@ -51,6 +51,9 @@ typedef struct {
     wn_q16_t foot_z;              /* m */
     wn_q16_t pep_x;               /* the sender's current PEP threshold, m */
     uint16_t ms_since_touchdown;  /* since the last start of stance, saturating */
+    uint8_t held_back;            /* 1 = its PEP is at its own most posterior position
+                                   * (coordination.pep_min_x): no rule can hold it back any
+                                   * further (an addition: read by the give-up and the hurry) */
 } wn_leg_state_t;
 
 #define WN_MS_SINCE_TOUCHDOWN_MAX ((uint16_t)0xFFFFu)

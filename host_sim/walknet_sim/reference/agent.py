@@ -104,7 +104,7 @@ def paper_config(leg):
 
 def idle_state():
     return {"swing": 0, "ground_contact": 0, "foot_x": 0.0, "foot_z": 0.0, "pep_x": 0.0,
-            "ms_since_touchdown": 0}
+            "ms_since_touchdown": 0, "held_back": 0}
 
 
 class Agent:
@@ -204,7 +204,8 @@ class Agent:
             "joint_target": tuple(q),
             "own": {"swing": 1 if swing_now else 0, "ground_contact": gc,
                     "foot_x": foot[0], "foot_z": foot[1], "pep_x": pep_x,
-                    "ms_since_touchdown": since},
+                    "ms_since_touchdown": since,
+                    "held_back": 1 if pep_x <= cfg["coordination"]["pep_min_x"] else 0},
             "aep_x": aep_x,
             "foot_target": target,
             "mmc_iterations": iters,

@@ -177,9 +177,9 @@ class Coordination:
         return min(max(v, 0.0), 100.0) * self.cfg["movement"]["control_period_ms"] / 1000.0
 
     def _held_back(self, s):
-        """held_back of coordination.c: the neighbour s, in stance, has its PEP at the most
-        posterior position (pep_min_x)."""
-        return s is not None and _in_stance(s) and _get(s, "pep_x") <= self.cfg["coordination"]["pep_min_x"]
+        """held_back of coordination.c: the neighbour s, in stance, says that its PEP is at its
+        own most posterior position (held_back in its state)."""
+        return s is not None and _in_stance(s) and bool(_get(s, "held_back"))
 
     def _must_lift(self, s, v):
         """must_lift of coordination.c: s is held back and its foot within one tick of travel
