@@ -96,6 +96,45 @@ static void start_from_sensors(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *s
     a->started = 1;
 }
 
+/* The PEP unit (see above): power stroke, walk, foot at or behind the PEP (and, after a
+ * given-up return stroke, blocked_back behind where it gave up); rule 1 one tick ahead
+ * (coordination.c) holds it for the caudal leg, and for a partner that its lift takes further
+ * past its PEP than this leg was past its own when it reached it (each tick of waiting has
+ * added v dt), at most r1_yield ticks in a row. */
+static int pep_unit(wn_agent_t *a, int swing, int walk, wn_vec2_t foot)
+{
+    const wn_config_t *cfg = &a->cfg;
+    const int reached = !swing && walk && foot.x <= a->coord.pep_x &&
+                        (!a->after_block ||
+                         foot.x <= wn_sub(a->block_x, cfg->movement.blocked_back));
+    const wn_q16_t past = wn_sub(wn_sub(a->coord.pep_x, foot.x),
+                                 (wn_q16_t)a->yielded * a->coord.travel);
+    if (reached && a->yielded < cfg->coordination.r1_yield &&
+        (a->coord.sender_lifting || a->coord.partner_over > past)) {
+        a->yielded++;
+        return 0;
+    }
+    a->yielded = 0;
+    return reached;
+}
+
+/* The AEP unit (see above): in return stroke, for min_swing_ms at least, a ground missed, a
+ * blocked return stroke (*blocked), or a touchdown over the AEP or while lowering. */
+static int aep_unit(const wn_agent_t *a, wn_ms_t now, int swing, int gc, wn_vec2_t foot,
+                    int *blocked)
+{
+    const wn_movement_params_t *m = &a->cfg.movement;
+    const wn_q16_t bottom = wn_add(wn_neg(wn_add(m->stance_height, m->ground_search)),
+                                   GROUND_MISSED_TOL);
+    const int ground_missed = m->ground_missed_ends && a->move.lowering && !gc && foot.z <= bottom;
+    const int touchdown = gc && (a->left_ground || !m->touchdown_needs_lift);
+    *blocked = swing && gc && !a->left_ground && return_stroke_blocked(a, now, foot);
+    return swing &&
+           (ground_missed || *blocked ||
+            (touchdown && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
+           (wn_ms_t)(now - a->liftoff_ms) >= m->min_swing_ms;
+}
+
 void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
                    const wn_body_command_t *cmd, const wn_neighbour_table_t *nb,
                    wn_agent_output_t *out)
@@ -104,8 +143,7 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     const wn_vec2_t foot = wn_dk_foot(&cfg->geometry, sensors->joint_angle);
     const int gc = sensors->ground_contact ? 1 : 0;
     const wn_q16_t v = cmd->walk ? wn_max(cmd->speed, 0) : 0;
-    int swing, swing_now, pep_reached, aep_reached, ground_missed, blocked, touchdown, transition;
-    int reanchor, i;
+    int swing, swing_now, pep_reached, aep_reached, blocked, transition, reanchor, i;
     wn_ms_t since;
     wn_vec2_t target;
 
@@ -121,30 +159,8 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     if (swing && !gc) {
         a->left_ground = 1;
     }
-    pep_reached = !swing && cmd->walk && foot.x <= a->coord.pep_x &&
-                  (!a->after_block || foot.x <= wn_sub(a->block_x, cfg->movement.blocked_back));
-    /* rule 1 one tick ahead (coordination.c): wait for the caudal leg, and for a partner that
-     * its lift takes further past its PEP than this leg was past its own when it reached it
-     * (each tick of waiting has added v dt) */
-    if (pep_reached && a->yielded < cfg->coordination.r1_yield &&
-        (a->coord.sender_lifting ||
-         a->coord.partner_over > wn_sub(wn_sub(a->coord.pep_x, foot.x),
-                                        (wn_q16_t)a->yielded * a->coord.travel))) {
-        pep_reached = 0;
-        a->yielded++;
-    } else {
-        a->yielded = 0;
-    }
-    ground_missed = cfg->movement.ground_missed_ends && a->move.lowering && !gc &&
-                    foot.z <= wn_add(wn_neg(wn_add(cfg->movement.stance_height,
-                                                   cfg->movement.ground_search)),
-                                     GROUND_MISSED_TOL);
-    blocked = swing && gc && !a->left_ground && return_stroke_blocked(a, now, foot);
-    touchdown = gc && (a->left_ground || !cfg->movement.touchdown_needs_lift);
-    aep_reached = swing &&
-                  (ground_missed || blocked ||
-                   (touchdown && (a->move.lowering || foot.x >= a->coord.aep_x))) &&
-                  (wn_ms_t)(now - a->liftoff_ms) >= cfg->movement.min_swing_ms;
+    pep_reached = pep_unit(a, swing, cmd->walk, foot);
+    aep_reached = aep_unit(a, now, swing, gc, foot, &blocked);
     wn_state_net_step(&a->net, pep_reached, aep_reached);
     swing_now = wn_state_net_in_return_stroke(&a->net);
     transition = swing_now != swing;
