@@ -31,11 +31,12 @@
  * moves forward) but at least one tick of stance travel (v dt); the agent waits while that
  * holds, at most r1_yield ticks in a row (leg_agent.c). Between ipsilateral legs the caudal
  * one goes first (the direction of the paper's rule 1); between contralateral partners the
- * one further past its PEP goes first, so that the rule favours neither side: partner_over
- * is the partner's overshoot that this tick brings (closing - gap, m, -1: not lifting), and
- * the agent waits only if it exceeds its own (pep_x - foot_x, less the v dt of each tick it
- * has waited, so that the comparison stays the one of the tick in which it reached its PEP).
- * An exact tie (a mirror-symmetric start) waits on neither side, as without the rule.
+ * one further along goes first, so that the rule favours neither side: partner_gap is the gap
+ * the partner broadcast last tick (m; WN_NO_GAP: it is not about to lift), and the agent waits
+ * only if it is smaller than its own gap of that tick. Both partners compare the same two
+ * numbers of the same tick (the partner's to the 0.1 mm of the bus), so that one of them
+ * waits, and while both wait in stance the comparison stays the same. An exact
+ * tie (a mirror-symmetric start) waits on neither side, as without the rule.
  * A neighbour must lift (neighbour_must_lift, for a held leg: leg_agent.c): in its power
  * stroke, its PEP at its most posterior position (its own pep_min_x, where no rule can hold it
  * back any longer: it says so in its frame, held_back) and its foot within one tick of stance
@@ -131,17 +132,17 @@ static wn_q16_t rule4(const wn_config_t *cfg, wn_q16_t v, const wn_leg_state_t *
 }
 
 /* Will the sender start its return stroke in this tick? (see the header comment); k is its
- * slot in the receiver's gap memory, travel one tick of stance travel (m). Returns how far past
- * its PEP this tick takes it, closing - gap (m, >= 0), or -1 if it does not lift or w, the
+ * slot in the receiver's gap memory, travel one tick of stance travel (m). Returns its gap
+ * (foot_x - pep_x as it broadcast them, m) if it will, or WN_NO_GAP if it does not or w, the
  * weight of the rule 1 it anticipates, is 0; the memory follows the sender all the same. */
-static wn_q16_t sender_lift_over(wn_coordination_t *c, int k, const wn_leg_state_t *s,
+static wn_q16_t sender_lift_gap(wn_coordination_t *c, int k, const wn_leg_state_t *s,
                                  wn_q16_t travel, wn_q16_t w)
 {
     wn_q16_t gap, closing = travel;
     int seen = c->yield_seen[k];
     if (s == 0 || !sender_in_stance(s)) {
         c->yield_seen[k] = 0;
-        return -1;
+        return WN_NO_GAP;
     }
     gap = wn_sub(s->foot_x, s->pep_x);
     if (seen) {
@@ -149,7 +150,7 @@ static wn_q16_t sender_lift_over(wn_coordination_t *c, int k, const wn_leg_state
     }
     c->yield_gap[k] = gap;
     c->yield_seen[k] = 1;
-    return (w != 0 && gap <= closing) ? wn_sub(closing, gap) : -1;
+    return (w != 0 && gap <= closing) ? gap : WN_NO_GAP;
 }
 
 /* Is the neighbour s (0: none) held back as far as it can be: in its power stroke with its
@@ -197,17 +198,17 @@ static wn_q16_t tick_travel(const wn_config_t *cfg, wn_q16_t v)
 }
 
 /* Rule 1 one tick ahead from the caudal sender and the contralateral partner (their entries,
- * 0 if none): sender_lifting (the caudal one is about to lift) and partner_over (how far past
- * its PEP the partner's lift takes it, -1: none). travel: v dt (tick_travel). */
+ * 0 if none): sender_lifting (the caudal one is about to lift) and partner_gap (the gap of a
+ * partner about to lift, WN_NO_GAP: none). travel: v dt (tick_travel). */
 static void senders_lifting(wn_coordination_t *c, const wn_config_t *cfg,
                             const wn_leg_state_t *cau, const wn_leg_state_t *con, wn_q16_t travel)
 {
     const wn_coordination_params_t *p = &cfg->coordination;
     /* both senders every tick, so that each one's gap memory stays current */
-    const wn_q16_t from_cau = sender_lift_over(c, 0, cau, travel, p->r1_ipsi);
-    const wn_q16_t from_con = sender_lift_over(c, 1, con, travel, p->r1_contra);
-    c->sender_lifting = (uint8_t)(p->r1_yield != 0 && from_cau >= 0);
-    c->partner_over = p->r1_yield != 0 ? from_con : -1;
+    const wn_q16_t from_cau = sender_lift_gap(c, 0, cau, travel, p->r1_ipsi);
+    const wn_q16_t from_con = sender_lift_gap(c, 1, con, travel, p->r1_contra);
+    c->sender_lifting = (uint8_t)(p->r1_yield != 0 && from_cau != WN_NO_GAP);
+    c->partner_gap = p->r1_yield != 0 ? from_con : WN_NO_GAP;
 }
 
 void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
@@ -223,8 +224,7 @@ void wn_coordination_init(wn_coordination_t *c, const wn_config_t *cfg)
         c->yield_seen[i] = 0;
     }
     c->sender_lifting = 0;
-    c->partner_over = -1;
-    c->travel = 0;
+    c->partner_gap = WN_NO_GAP;
     c->neighbour_must_lift = 0;
     c->stance_left = -1;
     c->pep_x = cfg->movement.pep_x;
@@ -267,7 +267,6 @@ void wn_coordination_step(wn_coordination_t *c, const wn_config_t *cfg,
         c->shift[i] = s[i];
     }
     travel = tick_travel(cfg, v);
-    c->travel = travel;
     senders_lifting(c, cfg, cau, con, travel);
     c->neighbour_must_lift = (uint8_t)(must_lift(cau, travel) || must_lift(ros, travel) ||
                                        must_lift(con, travel));

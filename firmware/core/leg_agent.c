@@ -93,24 +93,22 @@ static void start_from_sensors(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *s
     a->liftoff_ms = now;
     a->liftoff_foot = foot;
     a->left_ground = (uint8_t)rs;
+    a->last_gap = wn_sub(foot.x, a->cfg.movement.pep_x);
     a->started = 1;
 }
 
 /* The PEP unit (see above): power stroke, walk, foot at or behind the PEP (and, after a
  * given-up return stroke, blocked_back behind where it gave up); rule 1 one tick ahead
- * (coordination.c) holds it for the caudal leg, and for a partner that its lift takes further
- * past its PEP than this leg was past its own when it reached it (each tick of waiting has
- * added v dt), at most r1_yield ticks in a row. */
+ * (coordination.c) holds it for the caudal leg, and for a partner further along (its gap of
+ * the last tick smaller than this leg's), at most r1_yield ticks in a row. */
 static int pep_unit(wn_agent_t *a, int swing, int walk, wn_vec2_t foot)
 {
     const wn_config_t *cfg = &a->cfg;
     const int reached = !swing && walk && foot.x <= a->coord.pep_x &&
                         (!a->after_block ||
                          foot.x <= wn_sub(a->block_x, cfg->movement.blocked_back));
-    const wn_q16_t past = wn_sub(wn_sub(a->coord.pep_x, foot.x),
-                                 (wn_q16_t)a->yielded * a->coord.travel);
     if (reached && a->yielded < cfg->coordination.r1_yield &&
-        (a->coord.sender_lifting || a->coord.partner_over > past)) {
+        (a->coord.sender_lifting || a->coord.partner_gap < a->last_gap)) {
         a->yielded++;
         return 0;
     }
@@ -202,5 +200,6 @@ void wn_agent_step(wn_agent_t *a, wn_ms_t now, const wn_sensors_t *sensors,
     out->own.ms_since_touchdown =
         since >= WN_MS_SINCE_TOUCHDOWN_MAX ? WN_MS_SINCE_TOUCHDOWN_MAX : (uint16_t)since;
     out->aep_x = a->coord.aep_x;
+    a->last_gap = wn_sub(foot.x, a->coord.pep_x);
     out->foot_target = target;
 }

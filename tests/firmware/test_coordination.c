@@ -134,12 +134,12 @@ static void test_rule1_neighbours_only(void **state)
     }
 }
 
-/* One tick of the receiver: is its caudal leg (sender_lifting) or its partner (partner_over
- * >= 0) about to lift? */
+/* One tick of the receiver: is its caudal leg (sender_lifting) or its partner (partner_gap)
+ * about to lift? */
 static int lifting_after(rx_t *r, const wn_neighbour_table_t *nb, wn_q16_t v)
 {
     wn_coordination_step(&r->c, &r->cfg, nb, v);
-    return r->c.sender_lifting || r->c.partner_over >= 0;
+    return r->c.sender_lifting || r->c.partner_gap != WN_NO_GAP;
 }
 
 /* Rule 1 one tick ahead, asked once of a fresh receiver (no gap heard before). */
@@ -170,15 +170,13 @@ static void test_rule1_yield_priority(void **state)
     assert_int_equal(YIELD1(WN_LEG_L3, &nb, V_MID), 0); /* L2 is L3's rostral leg */
     assert_int_equal(YIELD1(WN_LEG_R1, &nb, V_MID), 0); /* no neighbour of R1 */
     {
-        /* the partner's overshoot: one tick of travel (1.2 mm) less its gap (1 mm) */
+        /* the partner's gap as it broadcast it: 1 mm */
         rx_t r;
         rx_init(&r, WN_LEG_R2);
         r.cfg.coordination.r1_yield = 1;
         (void)lifting_after(&r, &nb, V_MID);
         assert_int_equal(r.c.sender_lifting, 0);
-        assert_true(r.c.travel >= 78 && r.c.travel <= 79); /* 1.2 mm = 78.6 LSB */
-        assert_true(r.c.partner_over >= r.c.travel - MM(1) - 1 &&
-                    r.c.partner_over <= r.c.travel - MM(1) + 1);
+        assert_int_equal(r.c.partner_gap, wn_sub(near.foot_x, near.pep_x));
     }
     /* the same on the right: its partner and its rostral neighbour hear it */
     neutral(&nb);

@@ -35,6 +35,7 @@ typedef struct {
     uint8_t after_block;         /* this power stroke began by giving up a blocked return stroke */
     wn_q16_t block_x;            /* foot x where it was given up, m */
     uint8_t yielded;             /* ticks waited in a row for a sender about to lift (r1_yield) */
+    wn_q16_t last_gap;           /* foot_x - pep_x of the last tick, m (what it broadcast) */
     wn_q16_t joint_target[WN_JOINTS]; /* last joint targets, rad */
 } wn_agent_t;
 

@@ -13,9 +13,9 @@
  *     linear in v), clipped in the positive range
  * PEP = default + influences 1-3, clipped; AEP = default + influence 4. Metres, Q16.
  * Rule 1 one tick ahead (an addition, r1_yield): sender_lifting says whether the caudal leg
- * starts its return stroke in this tick, partner_over how far past its PEP the contralateral
- * partner's lift in this tick takes it; the agent waits for the caudal leg, and for a partner
- * further past its PEP than itself, at most r1_yield ticks in a row.
+ * starts its return stroke in this tick, partner_gap the last broadcast gap (foot_x - pep_x)
+ * of a contralateral partner that does; the agent waits for the caudal leg, and for a partner
+ * further along (a smaller gap than its own of that tick), at most r1_yield ticks in a row.
  * A neighbour held back as far as it can be (an addition): neighbour_must_lift says that one
  * lifts now, stance_left how long until it must; a return stroke hurries to land before then.
  */
@@ -26,6 +26,9 @@
 #include "walknet/config.h"
 #include "walknet/filters.h"
 #include "walknet/types.h"
+
+/* partner_gap of a partner that is not about to lift */
+#define WN_NO_GAP WN_Q16_MAX
 
 typedef struct {
     wn_bandpass_t bp_caudal;  /* rule 2 from the ipsilateral caudal leg */
@@ -41,10 +44,9 @@ typedef struct {
                                * between its foot and the PEP it broadcast closes within one
                                * tick (at its last tick's rate, at least v dt); 0 when r1_yield
                                * is off or that rule 1 weight is 0 */
-    wn_q16_t partner_over;    /* the contralateral partner about to lift in the same way: how
-                               * far past its PEP this tick takes it (closing - gap), m; -1 if
-                               * it is not, or r1_yield or r1_contra is 0 */
-    wn_q16_t travel;          /* one tick of stance travel at this tick's v, v dt, m */
+    wn_q16_t partner_gap;     /* the contralateral partner about to lift in the same way: the
+                               * gap foot_x - pep_x it broadcast, m; WN_NO_GAP if it is not,
+                               * or r1_yield or r1_contra is 0 */
     uint8_t neighbour_must_lift; /* 1 = a neighbour in stance has its PEP at pep_min_x and its
                                   * foot within v dt of it: it lifts now, whatever holds it */
     wn_q16_t stance_left;     /* the power stroke left to the neighbour that must lift soonest:

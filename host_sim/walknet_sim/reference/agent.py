@@ -126,6 +126,7 @@ class Agent:
         self.after_block = False
         self.block_x = 0.0
         self.yielded = 0
+        self.last_gap = 0.0  # foot_x - pep_x of the last tick, m
         self.steps = 0
 
     def _blocked(self, now, foot):
@@ -154,6 +155,7 @@ class Agent:
             self.liftoff_ms = now
             self.liftoff_foot = foot
             self.left_ground = 1 if rs else 0
+            self.last_gap = foot[0] - p["pep_x"]
         self.foot = foot
         self.ground_contact = gc
         v = max(speed, 0.0) if walk else 0.0
@@ -167,7 +169,7 @@ class Agent:
         # rule 1 one tick ahead: wait, at most r1_yield ticks in a row, for a sender about to lift
         if (pep_reached and self.yielded < cfg["coordination"]["r1_yield"] and
                 (self.coord.sender_lifting or
-                 self.coord.partner_over > pep_x - foot[0] - self.yielded * self.coord.travel)):
+                 (self.coord.partner_gap is not None and self.coord.partner_gap < self.last_gap))):
             pep_reached, self.yielded = False, self.yielded + 1
         else:
             self.yielded = 0
@@ -200,6 +202,7 @@ class Agent:
                                 self.net.ps01(), v, aep_x, self.coord.stance_left)
         q, iters = self.mmc.inverse(g, target, cfg["mmc_iterations"], cfg["mmc_tol"])
         since = min(now - self.touchdown_ms, MS_SINCE_TOUCHDOWN_MAX)
+        self.last_gap = foot[0] - pep_x
         return {
             "joint_target": tuple(q),
             "own": {"swing": 1 if swing_now else 0, "ground_contact": gc,

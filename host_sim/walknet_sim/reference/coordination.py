@@ -126,8 +126,7 @@ class Coordination:
         self.aep_x = cfg["movement"]["aep_x"]
         self.yield_gap = [None, None]  # foot_x - pep_x last heard: caudal, contralateral sender
         self.sender_lifting = False    # rule 1 one tick ahead: see _senders_lifting()
-        self.partner_over = -1.0       # m, the partner's overshoot if it lifts now
-        self.travel = 0.0              # m, v dt of this tick
+        self.partner_gap = None        # m, the gap of a partner about to lift (None: none)
         self.neighbour_must_lift = False  # a neighbour lifts now, whatever holds it: _must_lift()
         self.stance_left = -1.0  # s until a neighbour held back at pep_min_x must lift: step()
 
@@ -164,8 +163,7 @@ class Coordination:
         self.aep_x = max(m["aep_x"] + s[3], c["pep_min_x"] + c["min_step"])
         pep = m["pep_x"] + s[0] + s[1] + s[2]
         self.pep_x = min(max(pep, c["pep_min_x"]), self.aep_x - c["min_step"])
-        self.travel = self._travel(v)
-        self.sender_lifting, self.partner_over = self._senders_lifting(e_cau, e_con, v)
+        self.sender_lifting, self.partner_gap = self._senders_lifting(e_cau, e_con, v)
         self.neighbour_must_lift = any(self._must_lift(e, v) for e in (e_cau, e_ros, e_con))
         gaps = [max(_get(e, "foot_x") - _get(e, "pep_x"), 0.0) for e in (e_cau, e_ros, e_con) if self._held_back(e)]
         # stance_left of coordination.c: the nearest held-back neighbour's travel over v
@@ -186,27 +184,27 @@ class Coordination:
         of its PEP."""
         return self._held_back(s) and _get(s, "foot_x") - _get(s, "pep_x") <= self._travel(v)
 
-    def _lift_over(self, k, s, v, w):
-        """sender_lift_over of coordination.c: if the sender, in stance, closes the gap
+    def _lift_gap(self, k, s, v, w):
+        """sender_lift_gap of coordination.c: if the sender, in stance, closes the gap
         between its foot and the PEP it broadcast within one tick (at the rate it closed in the
-        last tick, at least v dt), how far past its PEP that takes it, closing - gap; else -1.
-        k: its slot in the gap memory; w: the weight of the rule 1 anticipated (0: off)."""
+        last tick, at least v dt), that gap; else None. k: its slot in the gap memory; w: the
+        weight of the rule 1 anticipated (0: off)."""
         if s is None or not _in_stance(s):
             self.yield_gap[k] = None
-            return -1.0
+            return None
         gap = _get(s, "foot_x") - _get(s, "pep_x")
         closing = self._travel(v)
         if self.yield_gap[k] is not None:
             closing = max(closing, self.yield_gap[k] - gap)
         self.yield_gap[k] = gap
-        return closing - gap if (w != 0.0 and gap <= closing) else -1.0
+        return gap if (w != 0.0 and gap <= closing) else None
 
     def _senders_lifting(self, e_cau, e_con, v):
-        """senders_lifting of coordination.c: (sender_lifting, partner_over) from the caudal
-        leg e_cau and the contralateral partner e_con; off when r1_yield is 0. Both every
-        tick, so that their gaps stay current."""
+        """senders_lifting of coordination.c: (sender_lifting, partner_gap) from the caudal
+        leg e_cau and the contralateral partner e_con (partner_gap None: not lifting); off when
+        r1_yield is 0. Both every tick, so that their gaps stay current."""
         c = self.cfg["coordination"]
-        cau = self._lift_over(0, e_cau, v, c["r1_ipsi"])
-        con = self._lift_over(1, e_con, v, c["r1_contra"])
+        cau = self._lift_gap(0, e_cau, v, c["r1_ipsi"])
+        con = self._lift_gap(1, e_con, v, c["r1_contra"])
         on = bool(c["r1_yield"])
-        return on and cau >= 0.0, con if on else -1.0
+        return on and cau is not None, con if on else None
