@@ -98,6 +98,8 @@ help:
 	@echo "  make experiments TIMING=stress|lockstep   at another clock setting (docs/timing.md)"
 	@echo "  make experiments-timing    experiment 7: the goals at lockstep, realistic and stress clocks"
 	@echo "  make experiments-timing-quick   the same on the reduced sweeps"
+	@echo "  make experiments CONTROLLER=paper   the paper's rules alone (docs/firmware.md section 3)"
+	@echo "  make experiments-controllers   experiment 8: defaults against the paper's rules, each addition alone"
 
 setup: $(VENV)/.stamp
 

@@ -13,15 +13,30 @@ EXP_ARGS = $(if $(EXPERIMENTS),--only $(EXPERIMENTS)) $(if $(EXP_WORKERS),--work
 #   make experiments-timing   experiments 2-6 at the other two settings too, then experiment 7
 #                             (tools/experiments/timing.py): the goals side by side
 
-TIMING ?= realistic
-EXP_OUT = out/experiments$(if $(filter-out realistic,$(TIMING)),/$(TIMING))
+#   CONTROLLER=paper          the paper's rules alone ([controller] preset = "paper",
+#                             docs/firmware.md section 3), into out/experiments/paper/
+#   make experiments-controllers   experiments 2-5 with the paper's rules too, then experiment 8
+#                             (tools/experiments/controllers.py): the goals side by side and
+#                             each addition alone on the reduced sweeps
 
-.PHONY: experiments experiments-quick experiments-timing experiments-timing-quick
+TIMING ?= realistic
+CONTROLLER ?= defaults
+EXP_OUT = out/experiments$(if $(filter-out defaults,$(CONTROLLER)),/$(CONTROLLER))$(if $(filter-out realistic,$(TIMING)),/$(TIMING))
+
+.PHONY: experiments experiments-quick experiments-timing experiments-timing-quick experiments-controllers
 experiments: setup host
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --timing $(TIMING) --out $(EXP_OUT) $(EXP_ARGS)
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --timing $(TIMING) \
+		--controller $(CONTROLLER) --out $(EXP_OUT) $(EXP_ARGS)
 
 experiments-quick: setup host
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick --timing $(TIMING) --out $(EXP_OUT) $(EXP_ARGS)
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --quick --timing $(TIMING) \
+		--controller $(CONTROLLER) --out $(EXP_OUT) $(EXP_ARGS)
+
+experiments-controllers: setup host
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --controller paper \
+		--out out/experiments/paper --only $(TIMING_EXPS) $(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/controllers.py --out out/experiments/controllers \
+		$(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
 
 TIMING_EXPS = gait_speed,perturbation,starts,ground
 experiments-timing: setup host

@@ -41,6 +41,24 @@ def circ_stats(values) -> dict:
     return {"mean": float(np.angle(z) / (2 * np.pi) % 1.0), "R": r, "sd": sd, "n": int(a.size)}
 
 
+NEAR = 0.08
+"""How close to 1/2 or to 1/3, 2/3 a contralateral phase counts as that pattern, cycles."""
+
+
+def contra_pattern(values) -> dict:
+    """How many contralateral phases lie near 1/2 (alternation, the tripod's), near 1/3 or 2/3
+    (the insect's tetrapod) or elsewhere (NEAR, cycles)."""
+    out = {"half": 0, "third": 0, "else": 0}
+    for p in common.finite(values):
+        if abs(p - 0.5) <= NEAR:
+            out["half"] += 1
+        elif min(abs(p - 1 / 3), abs(p - 2 / 3)) <= NEAR:
+            out["third"] += 1
+        else:
+            out["else"] += 1
+    return out
+
+
 def _pm(s: dict, spec: str = "{:.3f}", scale: float = 1.0) -> str:
     """mean ± sd of a stats() dict."""
     if s["mean"] is None:
@@ -58,7 +76,7 @@ def _phases(ph: dict, keys) -> str:
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
-    rows = common.run(common.sweep_spec(NAME, args.quick, args.timing), args.out / "runs", args, source=f"{NAME}.toml")
+    rows = common.run(common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition), args.out / "runs", args, source=f"{NAME}.toml")
     speeds = sorted({r["speed_mps"] for r in rows})
     results: dict = {"speeds": {}}
     table_rows = []
@@ -69,6 +87,10 @@ def main() -> int:
         d["phases"] = {p.rsplit(".", 1)[0].split(".", 1)[1]: circ_stats(r.get(p) for r in rs) for p in PHASES}
         d["falls"] = int(sum(r.get("falls") or 0 for r in rs))
         d["runs"] = len(rs)
+        # each start's own phases: a mean over starts hides two patterns (1/3 and 2/3)
+        d["per_start"] = [{"seed": r.get("start.seed"), **{k: r.get(f"phase_contralateral.{k}.phase") for k in CONTRA}}
+                          for r in sorted(rs, key=lambda r: r.get("start.seed") or 0)]
+        d["contra_pattern"] = contra_pattern(r.get(f"phase_contralateral.{k}.phase") for r in rs for k in CONTRA)
         results["speeds"][str(v)] = d
         g = d["gait_fractions"]
         ph = d["phases"]
@@ -87,6 +109,14 @@ def main() -> int:
     table += (f"\nMean ± sd over {max(d['runs'] for d in results['speeds'].values())} random starts per speed; "
               "phases: circular means over the starts, sd the largest circular standard deviation "
               "among the pairs (cycles).\n")
+    table += "\nThe contralateral phase of each start (R1/L1, R2/L2, R3/L3), against the insect's: " \
+             "1/3 or 2/3 in the tetrapod gait, 1/2 in the tripod (Graham 1985, Wilson 1966). Near: within 0.08.\n\n"
+    table += common.md_table(["v m/s", "each start: R1/L1 R2/L2 R3/L3", "near 1/2", "near 1/3 or 2/3", "else"],
+                             [[f"{v:.2f}",
+                               "; ".join(" ".join(common.fmt(p[k], "{:.2f}") for k in CONTRA)
+                                         for p in results["speeds"][str(v)]["per_start"]),
+                               *(results["speeds"][str(v)]["contra_pattern"][c] for c in ("half", "third", "else"))]
+                              for v in speeds])
     common.write(args.out, NAME, results, table, t0)
     return 0
 

@@ -35,7 +35,7 @@ NAME = "timing"
 SETTINGS = ("lockstep", "realistic", "stress")
 LOSS_SPEEDS = (0.05, 0.25)
 LOSS_SEEDS = (1, 2, 3)
-CLASSES = ("wave", "tetrapod", "tripod")
+CLASSES = common.GAIT_CLASSES
 
 
 def _results(root: Path, setting: str, name: str):
@@ -155,58 +155,12 @@ def main() -> int:
         print("timing: no results for " + ", ".join(res["missing"]) + " (run make experiments at that setting)",
               file=sys.stderr)
     S = res["settings"]
+    goals = {"starts": ">= 99 % (stress 95 %), no fall", "held": "all within 2 (stress: 3), no fall",
+             "gait": "within 0.05 of lockstep", "ground": "within 10 mm of lockstep"}
     rows = []
-    # starts
-    sp = sorted({v for s in S.values() if s["starts"] for v in s["starts"]["speeds"]}, key=float)
-    for v in sp:
-        cells = []
-        for setting in SETTINGS:
-            d = (S[setting]["starts"] or {}).get("speeds", {}).get(v)
-            cells.append("-" if d is None else f"{d['regular_within_5_without_fall']}/{d['starts']} "
-                         f"({100 * d['share']:.1f} %), falls {d['falls']}")
-        rows.append(_row(f"starts {float(v):.2f} m/s regular <= 5 steps", cells, ">= 99 % (stress 95 %), no fall"))
-    # held legs
-    pv = sorted({v for s in S.values() if s["perturbation"] for v in s["perturbation"]["by_speed"]}, key=float)
-    for v in pv:
-        cells = []
-        for setting in SETTINGS:
-            d = (S[setting]["perturbation"] or {}).get("by_speed", {}).get(v)
-            if d is None:
-                cells.append("-")
-                continue
-            within3 = sum(n for k, n in d["histogram"].items() if k != "None" and int(k) <= 3)
-            cells.append(f"{d['within_goal']}/{d['runs']} within 2, {within3} within 3, "
-                         f"max {common.fmt(d['recovery_steps']['max'], '{:.0f}')}, falls {d['falls']}")
-        rows.append(_row(f"held legs {float(v):.2f} m/s", cells, "all within 2 (stress: 3), no fall"))
-    # gait against speed
-    res["gait_vs_lockstep"] = {}
-    gl = (S["lockstep"]["gait_speed"] or {}).get("speeds", {})
-    for v in sorted(gl, key=float):
-        cells = []
-        for setting in SETTINGS:
-            d = (S[setting]["gait_speed"] or {}).get("speeds", {}).get(v)
-            if d is None:
-                cells.append("-")
-                continue
-            shares = " / ".join(f"{d['gait_fractions'][c]['mean']:.2f}" for c in CLASSES)
-            if setting == "lockstep":
-                cells.append(f"{shares}")
-                continue
-            dev = max(abs(d["gait_fractions"][c]["mean"] - gl[v]["gait_fractions"][c]["mean"]) for c in CLASSES)
-            pdev = _phase_dev(d, gl[v])
-            res["gait_vs_lockstep"][f"{setting}:{v}"] = {"share_dev": dev, "phase_dev": pdev}
-            cells.append(f"{shares} (shares dev {dev:.2f}, phases dev {common.fmt(pdev, '{:.2f}')})")
-        rows.append(_row(f"gait {float(v):.2f} m/s: wave / tetrapod / tripod", cells, "within 0.05 of lockstep"))
-    # ground
-    kinds = sorted({k for s in S.values() if s["ground"] for k in s["ground"]["kinds"]})
-    for k in kinds:
-        cells = []
-        for setting in SETTINGS:
-            d = (S[setting]["ground"] or {}).get("kinds", {}).get(k)
-            cells.append("-" if d is None else f"{common.fmt(_mm(d['largest_passed_m']), '{:.0f}')} mm "
-                         f"(half {common.fmt(_mm(d['largest_passed_by_half_m']), '{:.0f}')} mm)")
-        rows.append(_row(f"ground {k.replace('_m', '').replace('_', ' ')}: every start", cells,
-                         "within 10 mm of lockstep"))
+    for kind, label, cells in common.goal_rows({s: S[s] for s in SETTINGS}, ref="lockstep",
+                                               devs=res.setdefault("gait_vs_lockstep", {})):
+        rows.append(_row(label, cells, goals[kind]))
     # losses
     for v in LOSS_SPEEDS:
         cells = []
@@ -225,23 +179,6 @@ def main() -> int:
         table += "\nNot measured: " + ", ".join(res["missing"]) + ".\n"
     common.write(args.out, NAME, res, table, t0)
     return 0
-
-
-def _mm(v):
-    return None if v is None else 1000.0 * v
-
-
-def _phase_dev(d: dict, ref: dict):
-    """The largest circular difference of the mean phases (every pair of experiment 2)."""
-    worst = None
-    for pair, e in (ref.get("phases") or {}).items():
-        a, b = (d.get("phases") or {}).get(pair, {}).get("mean"), e.get("mean")
-        if a is None or b is None:
-            continue
-        x = (a - b) % 1.0
-        x = min(x, 1.0 - x)
-        worst = x if worst is None else max(worst, x)
-    return worst
 
 
 if __name__ == "__main__":

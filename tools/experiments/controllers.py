@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Experiment 8: the paper's rules against the defaults, and what each addition does.
+
+    controllers.py [--out DIR] [--quick] [--workers N] [--experiments DIR] [--timing SETTING]
+
+Two parts (docs/experiments.md section 8, docs/firmware.md section 3):
+  1. The goals of experiments 2-5 side by side for the defaults and the paper's rules alone
+     ([controller] preset = "paper"), read from `make experiments` (DIR/<name>) and
+     `make experiments CONTROLLER=paper` (DIR/paper/<name>). A controller whose results are
+     missing is a '-', said in the output.
+  2. Each addition alone: the paper's rules plus that one addition (an addition is a field in
+     which wn_config_default and wn_config_paper differ, common.additions()), against the paper's
+     rules and the defaults, on the reduced sweeps (--quick) of experiments 3 (held legs), 4
+     (starts), 5 (ground) and 2 (gait against speed), run here into DIR/controllers/<addition>/.
+Writes DIR/controllers/table.md (both tables) and results.json.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "controllers"
+EXPERIMENTS = ("gait_speed", "perturbation", "starts", "ground")
+HERE = Path(__file__).resolve().parent
+
+
+def _results(d: Path):
+    f = d / "results.json"
+    return json.loads(f.read_text()) if f.exists() else None
+
+
+def _run_quick(args, out: Path, extra: list[str]) -> dict:
+    """The reduced sweeps of experiments 2-5 with the given controller flags, into out/<name>."""
+    got = {}
+    for name in EXPERIMENTS:
+        cmd = [sys.executable, str(HERE / f"{name}.py"), "--quick", "--timing", args.timing,
+               "--out", str(out / name), *extra]
+        if args.workers:
+            cmd += ["--workers", str(args.workers)]
+        rc = subprocess.call(cmd, stdout=subprocess.DEVNULL)
+        got[name] = _results(out / name) if rc == 0 else None
+    return got
+
+
+def _summary(r: dict) -> list[str]:
+    """One row of the additions table: starts, held legs, ground, tripod strength."""
+    st, pe, gr, gs = (r.get(n) for n in ("starts", "perturbation", "ground", "gait_speed"))
+    starts = "-" if not st else " ".join(
+        f"{d['regular_within_5_without_fall']}/{d['starts']}" for _, d in sorted(st["speeds"].items(), key=lambda x: float(x[0])))
+    held = "-" if not pe else " ".join(
+        f"{d['within_goal']}/{d['runs']}" for _, d in sorted(pe["by_speed"].items(), key=lambda x: float(x[0])))
+    ground = "-" if not gr else ", ".join(
+        f"{k.replace('_height_m', '').replace('_amplitude_m', '').replace('_', ' ')} "
+        f"{common.fmt(None if d['largest_passed_m'] is None else 1000 * d['largest_passed_m'], '{:.0f}')}"
+        for k, d in sorted(gr["kinds"].items()))
+    falls = sum(int(d.get("falls") or 0) for part in (st and st["speeds"], pe and pe["by_speed"]) if part
+                for d in part.values())
+    tripod = "-"
+    if gs:
+        top = max(gs["speeds"], key=float)
+        tripod = common.fmt(gs["speeds"][top]["tripod_coordination_strength"]["mean"], "{:.2f}")
+    return [starts, held, ground, tripod, str(falls)]
+
+
+def main() -> int:
+    ap = common.parser(NAME, __doc__)
+    ap.add_argument("--experiments", type=Path, default=common.ROOT / "out" / "experiments",
+                    help="where make experiments wrote its results (default out/experiments)")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    root = args.experiments
+    res: dict = {"missing": []}
+    # 1. side by side
+    cols = {}
+    for label, d in (("defaults", root), ("paper's rules", root / "paper")):
+        cols[label] = {name: _results(d / name) for name in EXPERIMENTS}
+        res["missing"] += [f"{label}/{n}" for n, v in cols[label].items() if v is None]
+    if res["missing"]:
+        print("controllers: no results for " + ", ".join(res["missing"]) +
+              " (run make experiments and make experiments CONTROLLER=paper)", file=sys.stderr)
+    devs: dict = {}
+    rows = [[label, *cells] for _, label, cells in common.goal_rows(cols, ref="defaults", devs=devs)]
+    res["paper_vs_defaults"] = devs
+    table = "The goals of experiments 2-5, defaults against the paper's rules alone:\n\n"
+    table += common.md_table(["measure", "defaults", "paper's rules"], rows)
+    # 2. each addition alone, on the reduced sweeps
+    quick = {"paper's rules": _run_quick(args, args.out / "paper", ["--controller", "paper"]),
+             "defaults": _run_quick(args, args.out / "defaults", [])}
+    for field in common.additions():
+        quick[f"paper + {field}"] = _run_quick(args, args.out / field, ["--addition", field])
+        print(f"controllers: {field} done", flush=True)
+    res["additions"] = {k: {n: v for n, v in r.items()} for k, r in quick.items()}
+    speeds = lambda name, key: " ".join(f"{float(v):.2f}" for v in sorted(
+        (quick["defaults"].get(name) or {}).get(key, {}), key=float))
+    table += ("\n\nEach addition alone (the paper's rules plus that one field at its default), on the reduced "
+              f"sweeps: random starts regular within 5 steps at {speeds('starts', 'speeds')} m/s, held legs back "
+              f"within 2 steps at {speeds('perturbation', 'by_speed')} m/s, the largest irregular ground, obstacle, "
+              "one-sided obstacle and step passed from every start (mm), the tripod strength at the top speed, falls in the starts and "
+              "holds:\n\n")
+    table += common.md_table(["controller", "starts", "held legs", "ground mm", "tripod", "falls"],
+                             [[k, *_summary(r)] for k, r in quick.items()])
+    if res["missing"]:
+        table += "\nNot measured: " + ", ".join(res["missing"]) + ".\n"
+    common.write(args.out, NAME, res, table, t0)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
