@@ -52,13 +52,18 @@ def test_a_leg_held_as_its_return_stroke_falls_due_swings_first_when_let_go(tmp_
     experiment 3 places it) at 0.06 m/s from start seed 4, a hold of experiment 3: its return
     stroke falls due during the hold. It keeps trying, holds R2 back (rule 1) and swings when
     it is let go, before R2, coordinated at its first step. When a held leg gave its return
-    stroke up after 300 ms, R2 went first and R3 took 3."""
+    stroke up after 300 ms, R2 went first and R3 took 3. In lockstep, so that the free walk that
+    places the hold is the same on every machine and version of the clocks: on six clocks the
+    same seed places the hold elsewhere in the cycle (at 8.94 s instead of 10.22 s), where a
+    neighbour must lift as R3 is let go, R3 gives way and takes 3 steps; experiment 3 counts
+    such holds at full size (docs/experiments.md section 3, docs/timing.md)."""
     import numpy as np
     from walknet_sim import analysis, recovery, scenario
     from walknet_sim.recorder import LEGS
     from walknet_sim.simulation import run_scenario
 
-    data = {"duration_s": 24.0, "speed_mps": 0.06, "output": QUIET, "start": {"mode": "random", "seed": 4}}
+    data = {"duration_s": 24.0, "speed_mps": 0.06, "output": QUIET, "start": {"mode": "random", "seed": 4},
+            "timing": {"mode": "lockstep"}}
     run_scenario(scenario.from_dict(dict(data)), tmp_path / "free", pictures=False)
     t_s = perturbation.hold_start(perturbation.stance_phases(tmp_path / "free", "R3", 8.0), 0.8)
     hold = {"leg": "R3", "t_s": t_s, "duration_s": 0.6}

@@ -48,14 +48,18 @@ def additions() -> list[str]:
     return sorted(out)
 
 
-def addition_table(field: str) -> dict:
-    """A [controller] table: the paper's preset with `field` at each leg's default value."""
+def addition_table(field: str, without: bool = False) -> dict:
+    """A [controller] table: the paper's preset with `field` at each leg's default value, or
+    (without) the defaults with `field` at the paper's value."""
     from walknet_sim.firmware import LEGS, Firmware
 
     if field not in additions():
-        raise SystemExit(f"--addition {field}: not an addition (known: {', '.join(additions())})")
+        raise SystemExit(f"{'--without' if without else '--addition'} {field}: not an addition "
+                         f"(known: {', '.join(additions())})")
     fw = Firmware()
     group, name = field.split(".")
+    if without:
+        return {leg: {group: {name: _flat(fw.config(leg, "paper"))[field]}} for leg in LEGS}
     return {"preset": "paper", **{leg: {group: {name: _flat(fw.config(leg))[field]}} for leg in LEGS}}
 
 
@@ -88,6 +92,8 @@ def parser(name: str, doc: str) -> argparse.ArgumentParser:
     ap.add_argument("--addition", metavar="FIELD",
                     help="the paper's rules plus this one addition (a field of additions(), e.g. "
                     "coordination.r1_yield, at its default value): experiment 8")
+    ap.add_argument("--without", metavar="FIELD",
+                    help="the defaults without this one addition (the field at the paper's value): experiment 8")
     ap.add_argument("--quick", action="store_true", help="the reduced sweep (<name>.quick.toml)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--engine", choices=("local", "dask"), default="local")
@@ -101,15 +107,18 @@ def sweep_path(name: str, quick: bool) -> Path:
 
 
 def sweep_spec(name: str, quick: bool, timing: str = "realistic", controller: str = "defaults",
-               addition: str | None = None) -> dict:
+               addition: str | None = None, without: str | None = None) -> dict:
     """The experiment's sweep, its base at the clock setting `timing` (a [timing] key the
     sweep file sets itself wins) and with the controller preset `controller` (or, with
-    `addition`, the paper's preset plus that one addition)."""
+    `addition`, the paper's preset plus that one addition; with `without`, the defaults less
+    that one)."""
     spec = tomllib.loads(sweep_path(name, quick).read_text())
     base = spec.setdefault("base", {})
     base["timing"] = dict(timing_table(timing), **base.get("timing", {}))
     if addition is not None:
         base["controller"] = addition_table(addition)
+    elif without is not None:
+        base["controller"] = addition_table(without, without=True)
     elif controller != "defaults":
         base["controller"] = dict(base.get("controller", {}), preset=controller)
     return spec

@@ -8,10 +8,11 @@ Two parts (docs/experiments.md section 8, docs/firmware.md section 3):
      ([controller] preset = "paper"), read from `make experiments` (DIR/<name>) and
      `make experiments CONTROLLER=paper` (DIR/paper/<name>). A controller whose results are
      missing is a '-', said in the output.
-  2. Each addition alone: the paper's rules plus that one addition (an addition is a field in
-     which wn_config_default and wn_config_paper differ, common.additions()), against the paper's
-     rules and the defaults, on the reduced sweeps (--quick) of experiments 3 (held legs), 4
-     (starts), 5 (ground) and 2 (gait against speed), run here into DIR/controllers/<addition>/.
+  2. Each addition alone and each addition left out: the paper's rules plus that one addition,
+     and the defaults without it (an addition is a field in which wn_config_default and
+     wn_config_paper differ, common.additions()), against the paper's rules and the defaults,
+     on the reduced sweeps (--quick) of experiments 3 (held legs), 4 (starts), 5 (ground) and 2
+     (gait against speed), run here into DIR/controllers/<addition>/ and .../without-<addition>/.
 Writes DIR/controllers/table.md (both tables) and results.json.
 """
 from __future__ import annotations
@@ -94,11 +95,13 @@ def main() -> int:
              "defaults": _run_quick(args, args.out / "defaults", [])}
     for field in common.additions():
         quick[f"paper + {field}"] = _run_quick(args, args.out / field, ["--addition", field])
+        quick[f"defaults - {field}"] = _run_quick(args, args.out / f"without-{field}", ["--without", field])
         print(f"controllers: {field} done", flush=True)
     res["additions"] = {k: {n: v for n, v in r.items()} for k, r in quick.items()}
     speeds = lambda name, key: " ".join(f"{float(v):.2f}" for v in sorted(
         (quick["defaults"].get(name) or {}).get(key, {}), key=float))
-    table += ("\n\nEach addition alone (the paper's rules plus that one field at its default), on the reduced "
+    table += ("\n\nEach addition alone (paper + the field at its default) and left out (defaults - the field at "
+              "the paper's value), on the reduced "
               f"sweeps: random starts regular within 5 steps at {speeds('starts', 'speeds')} m/s, held legs back "
               f"within 2 steps at {speeds('perturbation', 'by_speed')} m/s, the largest irregular ground, obstacle, "
               "one-sided obstacle and step passed from every start (mm), the tripod strength at the top speed, falls in the starts and "

@@ -2,7 +2,7 @@
 """Put the tables and figures of an experiments run into docs/experiments.md, so that the
 numbers in the document are the ones the last `make experiments` measured.
 
-    docs_tables.py [--out out/experiments] [--doc docs/experiments.md]
+    docs_tables.py [--out out/experiments] [--doc docs/experiments.md] [--only NAME,...]
 
 Between the markers `<!-- table:NAME -->` and `<!-- /table:NAME -->` the document gets
 OUT/NAME/table.md; every OUT/NAME/NAME.png is copied to docs/img/experiments/NAME.png (the
@@ -23,11 +23,14 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "experiments")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "experiments.md")
+    ap.add_argument("--only", help="comma-separated section names (default: every marker)")
     args = ap.parse_args()
     text = args.doc.read_text()
     img = args.doc.parent / "img" / "experiments"
     img.mkdir(parents=True, exist_ok=True)
     names = re.findall(r"<!-- table:([a-z_]+) -->", text)
+    if args.only:
+        names = [n for n in names if n in args.only.split(",")]
     for name in names:
         table = args.out / name / "table.md"
         if not table.exists():

@@ -76,7 +76,7 @@ def _phases(ph: dict, keys) -> str:
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
-    rows = common.run(common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition), args.out / "runs", args, source=f"{NAME}.toml")
+    rows = common.run(common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition, args.without), args.out / "runs", args, source=f"{NAME}.toml")
     speeds = sorted({r["speed_mps"] for r in rows})
     results: dict = {"speeds": {}}
     table_rows = []

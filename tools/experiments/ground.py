@@ -71,7 +71,7 @@ def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
     path = common.sweep_path(NAME, args.quick)
-    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition)
+    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition, args.without)
     base, ex = spec["base"], spec["experiment"]
     from walknet_sim.sweep import Sweep
 

@@ -59,7 +59,7 @@ def _label(r1: float) -> str:
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
-    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition)
+    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition, args.without)
     rows = common.run(spec, args.out / "runs", args, source=f"{NAME}.toml")
     xs, ys, r1s = spec["grid"][X], spec["grid"][Y], spec["grid"][R1]
     from walknet_sim.firmware import Firmware

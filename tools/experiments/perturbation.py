@@ -77,7 +77,7 @@ def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
     path = common.sweep_path(NAME, args.quick)
-    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition)
+    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition, args.without)
     base, ex = spec["base"], spec["experiment"]
     # the same holds, placed in the free walk of each start seed: one seed's 108 holds are
     # not enough to tell a controller from a lucky start

@@ -33,7 +33,7 @@ def success(r: dict) -> bool:
 def main() -> int:
     args = common.parser(NAME, __doc__).parse_args()
     t0 = time.perf_counter()
-    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition)
+    spec = common.sweep_spec(NAME, args.quick, args.timing, args.controller, args.addition, args.without)
     rows = common.run(spec, args.out / "random", args, source=f"{NAME}.toml")
     same = {"base": dict(copy.deepcopy(spec["base"]), start={"mode": "same-x"}),
             "grid": {"speed_mps": spec["grid"]["speed_mps"]}}
