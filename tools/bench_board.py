@@ -79,8 +79,10 @@ class InstructionCounter:
 def count_instructions(duration_s: float) -> list[int]:
     elf = paths.BUILD / "stm32f103" / "walknet-leg.elf"
     addrs = instruction_addresses(elf)
+    # in lockstep: the count is per control tick of the network (BoardNetwork.tick_q16), which
+    # only the lockstep loop calls; on six clocks each board runs to its own SysTick instead
     sc = scenario.from_dict({"duration_s": duration_s, "firmware": {"backend": "board"},
-                             "output": {"video": False}})
+                             "output": {"video": False}, "timing": {"mode": "lockstep"}})
     with tempfile.TemporaryDirectory() as tmp:
         r = Run(sc, Path(tmp))   # the boards have booted: their loop is translated already
         counters = {leg: InstructionCounter(r.net.nodes[leg].board.uc, addrs) for leg in LEGS}
@@ -127,6 +129,10 @@ def main(argv=None) -> int:
         return 1
     flash, ram = sizes(elf)
     ticks = count_instructions(a.count_s)
+    if not ticks:
+        print("bench_board: no control tick counted (the counted run did not go through tick_q16)",
+              file=sys.stderr)
+        return 1
     rtf, rtf_cpu, s = real_time_factor(a.duration)
     load = os.getloadavg()[0]
     res = {

@@ -102,11 +102,12 @@ def _convert(key: str, ctype, value: Any) -> Any:
     raise ControllerError(f"scenario key '{key}': field of type {cname} is not settable")
 
 
-def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A nested table as one level of dotted keys: {"a": {"b": 1}} -> {"a.b": 1}."""
     flat = {}
     for k, v in table.items():
         if isinstance(v, Mapping):
-            flat.update(_flatten(v, f"{prefix}{k}."))
+            flat.update(flatten(v, f"{prefix}{k}."))
         else:
             flat[prefix + k] = v
     return flat
@@ -127,10 +128,10 @@ def split(table: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, dict[str,
         if key in LEGS:
             if not isinstance(value, Mapping):
                 raise ControllerError(f"scenario key 'controller.{key}': expected a table")
-            target, prefix, items = per_leg.setdefault(key, {}), f"controller.{key}.", _flatten(value)
+            target, prefix, items = per_leg.setdefault(key, {}), f"controller.{key}.", flatten(value)
         else:
             target, prefix = common, "controller."
-            items = _flatten({key: value})
+            items = flatten({key: value})
         for name, v in items.items():
             full = prefix + name
             if name not in known:

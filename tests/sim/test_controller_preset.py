@@ -25,14 +25,8 @@ ADDITIONS = ("movement.hurry_max", "movement.max_lead", "movement.min_swing_ms",
              "coordination.r1_yield", "coordination.r3_contra_min", "coordination.r2_ipsi")
 
 
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
+def _flat(d: dict) -> dict:
+    return controller.flatten(d)
 
 
 def test_the_preset_differs_from_the_defaults_in_the_additions_alone():

@@ -63,14 +63,10 @@ def addition_table(field: str, without: bool = False) -> dict:
     return {"preset": "paper", **{leg: {group: {name: _flat(fw.config(leg))[field]}} for leg in LEGS}}
 
 
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
+def _flat(d: dict) -> dict:
+    from walknet_sim.controller import flatten
+
+    return flatten(d)
 
 
 def timing_table(setting: str) -> dict:
@@ -81,9 +77,14 @@ def timing_table(setting: str) -> dict:
     return dict(mode="async", **(timing.REALISTIC if setting == "realistic" else timing.STRESS))
 
 
-def parser(name: str, doc: str) -> argparse.ArgumentParser:
+def parser(name: str, doc: str, reads_experiments: bool = False) -> argparse.ArgumentParser:
+    """The command line of an experiment; reads_experiments: it reads the results of others
+    (experiments 7 and 8: --experiments DIR)."""
     ap = argparse.ArgumentParser(prog=f"{name}.py", description=doc.strip().split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "experiments" / name)
+    if reads_experiments:
+        ap.add_argument("--experiments", type=Path, default=ROOT / "out" / "experiments",
+                        help="where make experiments wrote its results (default out/experiments)")
     ap.add_argument("--timing", choices=TIMINGS, default="realistic",
                     help="the nodes' clocks (default realistic; docs/timing.md)")
     ap.add_argument("--controller", choices=CONTROLLERS, default="defaults",

@@ -70,10 +70,7 @@ def _summary(r: dict) -> list[str]:
 
 
 def main() -> int:
-    ap = common.parser(NAME, __doc__)
-    ap.add_argument("--experiments", type=Path, default=common.ROOT / "out" / "experiments",
-                    help="where make experiments wrote its results (default out/experiments)")
-    args = ap.parse_args()
+    args = common.parser(NAME, __doc__, reads_experiments=True).parse_args()
     t0 = time.perf_counter()
     root = args.experiments
     res: dict = {"missing": []}
@@ -111,7 +108,62 @@ def main() -> int:
     if res["missing"]:
         table += "\nNot measured: " + ", ".join(res["missing"]) + ".\n"
     common.write(args.out, NAME, res, table, t0)
+    effects = _effects(quick, args.timing)
+    (args.out.parent / "additions").mkdir(parents=True, exist_ok=True)
+    (args.out.parent / "additions" / "table.md").write_text(effects)
+    print(f"controllers: {args.out.parent / 'additions' / 'table.md'} (the effects of each addition)")
     return 0
+
+
+def _measures(r: dict) -> dict:
+    """Every measure of the additions table as label -> value (for the changes between two)."""
+    out = {}
+    for v, d in sorted(((r.get("starts") or {}).get("speeds") or {}).items(), key=lambda x: float(x[0])):
+        out[f"starts {float(v):.2f}"] = f"{d['regular_within_5_without_fall']}/{d['starts']}"
+    for v, d in sorted(((r.get("perturbation") or {}).get("by_speed") or {}).items(), key=lambda x: float(x[0])):
+        out[f"holds {float(v):.2f}"] = f"{d['within_goal']}/{d['runs']}"
+    for k, d in sorted(((r.get("ground") or {}).get("kinds") or {}).items()):
+        name = k.replace("_height_m", "").replace("_amplitude_m", "").replace("_", " ")
+        out[name] = "-" if d["largest_passed_m"] is None else f"{1000 * d['largest_passed_m']:.0f} mm"
+    gs = (r.get("gait_speed") or {}).get("speeds") or {}
+    if gs:
+        top = max(gs, key=float)
+        out["tripod"] = common.fmt(gs[top]["tripod_coordination_strength"]["mean"], "{:.2f}")
+    falls = sum(int(d.get("falls") or 0) for n, key in (("starts", "speeds"), ("perturbation", "by_speed"))
+                for d in ((r.get(n) or {}).get(key) or {}).values())
+    out["falls"] = str(falls)
+    return out
+
+
+def _changes(a: dict, b: dict) -> str:
+    """The measures that differ from a to b: "holds 0.22 16/18 -> 18/18; ..."."""
+    ma, mb = _measures(a), _measures(b)
+    diff = [f"{k} {ma[k]} -> {mb.get(k, '-')}" for k in ma if ma[k] != mb.get(k)]
+    return "; ".join(diff) if diff else "no change"
+
+
+def _effects(quick: dict, timing: str = "realistic") -> str:
+    """The table of docs/firmware.md section 3: what each addition changes on the reduced sweeps."""
+    from walknet_sim.firmware import Firmware
+
+    fw = Firmware()
+    paper, defaults = quick["paper's rules"], quick["defaults"]
+    rows = []
+    for field in common.additions():
+        on = {common._flat(fw.config(leg))[field] for leg in ("L1", "L2")}
+        off = common._flat(fw.config("L1", "paper"))[field]
+        rows.append([f"`{field}` ({' / '.join(f'{x:.4g}' for x in sorted(on))}; off {off:.4g})",
+                     _changes(paper, quick[f"paper + {field}"]),
+                     _changes(defaults, quick[f"defaults - {field}"])])
+    head = ("Measured by experiment 8 (`make experiments-controllers`, docs/experiments.md section 8) on the "
+            f"reduced sweeps at the {timing} clocks: the measures that change when the addition is added to "
+            "the paper's rules, and when it is taken out of the defaults (random starts regular within 5 "
+            "steps and holds back within 2 steps, per speed; the largest ground from every start; tripod "
+            "strength at the top speed; falls).\n\n")
+    return head + common.md_table(["addition (default; off)", "paper's rules -> + this addition",
+                                   "defaults -> defaults without it"], rows) + \
+        f"\nReference: the paper's rules {', '.join(f'{k} {v}' for k, v in _measures(paper).items())}; " \
+        f"the defaults {', '.join(f'{k} {v}' for k, v in _measures(defaults).items())}.\n"
 
 
 if __name__ == "__main__":

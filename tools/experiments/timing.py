@@ -137,10 +137,7 @@ def _row(label: str, cells: list, goal: str) -> list:
 
 
 def main() -> int:
-    ap = common.parser(NAME, __doc__)
-    ap.add_argument("--experiments", type=Path, default=common.ROOT / "out" / "experiments",
-                    help="where make experiments wrote its results (default out/experiments)")
-    args = ap.parse_args()
+    args = common.parser(NAME, __doc__, reads_experiments=True).parse_args()
     t0 = time.perf_counter()
     root = args.experiments
     res: dict = {"settings": {}, "missing": []}
