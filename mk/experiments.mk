@@ -15,9 +15,10 @@ EXP_ARGS = $(if $(EXPERIMENTS),--only $(EXPERIMENTS)) $(if $(EXP_WORKERS),--work
 
 #   CONTROLLER=paper          the paper's rules alone ([controller] preset = "paper",
 #                             docs/firmware.md section 3), into out/experiments/paper/
-#   make experiments-controllers   experiments 2-5 with the paper's rules too, then experiment 8
+#   make experiments-controllers   experiments 2-5 with the paper's rules too (at TIMING, beside
+#                             make experiments at the same TIMING), then experiment 8
 #                             (tools/experiments/controllers.py): the goals side by side and
-#                             each addition alone on the reduced sweeps
+#                             each addition alone on the reduced sweeps (realistic clocks)
 
 TIMING ?= realistic
 CONTROLLER ?= defaults
@@ -33,10 +34,11 @@ experiments-quick: setup host
 		--controller $(CONTROLLER) --out $(EXP_OUT) $(EXP_ARGS)
 
 experiments-controllers: setup host
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --controller paper \
-		--out out/experiments/paper --only $(TIMING_EXPS) $(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
-	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/controllers.py --out out/experiments/controllers \
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/run_all.py --controller paper --timing $(TIMING) \
+		--out out/experiments/paper$(if $(filter-out realistic,$(TIMING)),/$(TIMING)) --only $(TIMING_EXPS) \
 		$(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
+	WALKNET_BUILD=$(abspath $(BUILD)) $(VPY) tools/experiments/controllers.py --out out/experiments/controllers \
+		--compare-timing $(TIMING) $(if $(EXP_WORKERS),--workers $(EXP_WORKERS))
 
 TIMING_EXPS = gait_speed,perturbation,starts,ground
 experiments-timing: setup host

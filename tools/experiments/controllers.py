@@ -1,18 +1,21 @@
 #!/usr/bin/env python3
 """Experiment 8: the paper's rules against the defaults, and what each addition does.
 
-    controllers.py [--out DIR] [--quick] [--workers N] [--experiments DIR] [--timing SETTING]
+    controllers.py [--out DIR] [--workers N] [--experiments DIR] [--timing SETTING]
+                   [--compare-timing SETTING] [--left-out]
 
 Two parts (docs/experiments.md section 8, docs/firmware.md section 3):
   1. The goals of experiments 2-5 side by side for the defaults and the paper's rules alone
-     ([controller] preset = "paper"), read from `make experiments` (DIR/<name>) and
-     `make experiments CONTROLLER=paper` (DIR/paper/<name>). A controller whose results are
-     missing is a '-', said in the output.
-  2. Each addition alone and each addition left out: the paper's rules plus that one addition,
-     and the defaults without it (an addition is a field in which wn_config_default and
-     wn_config_paper differ, common.additions()), against the paper's rules and the defaults,
-     on the reduced sweeps (--quick) of experiments 3 (held legs), 4 (starts), 5 (ground) and 2
-     (gait against speed), run here into DIR/controllers/<addition>/ and .../without-<addition>/.
+     ([controller] preset = "paper") at the clock setting --compare-timing (default: --timing),
+     read from `make experiments` (DIR/<name>, or DIR/<setting>/<name>) and `make experiments
+     CONTROLLER=paper` (DIR/paper/<name>, DIR/paper/<setting>/<name>). A controller whose results
+     are missing is a '-', said in the output.
+  2. Each addition alone: the paper's rules plus that one addition (an addition is a field in
+     which wn_config_default and wn_config_paper differ, common.additions()), against the paper's
+     rules and the defaults, on the reduced sweeps (--quick) of experiments 3 (held legs), 4
+     (starts), 5 (ground) and 2 (gait against speed) at --timing, run here into
+     DIR/controllers/<addition>/; with --left-out also the defaults without it
+     (.../without-<addition>/).
 Writes DIR/controllers/table.md (both tables) and results.json.
 """
 from __future__ import annotations
@@ -70,13 +73,19 @@ def _summary(r: dict) -> list[str]:
 
 
 def main() -> int:
-    args = common.parser(NAME, __doc__, reads_experiments=True).parse_args()
+    ap = common.parser(NAME, __doc__, reads_experiments=True)
+    ap.add_argument("--compare-timing", choices=common.TIMINGS,
+                    help="the clock setting of part 1 (default: --timing)")
+    ap.add_argument("--left-out", action="store_true", help="also the defaults without each addition")
+    args = ap.parse_args()
+    compare = args.compare_timing or args.timing
     t0 = time.perf_counter()
     root = args.experiments
     res: dict = {"missing": []}
     # 1. side by side
     cols = {}
-    for label, d in (("defaults", root), ("paper's rules", root / "paper")):
+    sub = "" if compare == "realistic" else compare
+    for label, d in (("defaults", root / sub), ("paper's rules", root / "paper" / sub)):
         cols[label] = {name: _results(d / name) for name in EXPERIMENTS}
         res["missing"] += [f"{label}/{n}" for n, v in cols[label].items() if v is None]
     if res["missing"]:
@@ -85,20 +94,23 @@ def main() -> int:
     devs: dict = {}
     rows = [[label, *cells] for _, label, cells in common.goal_rows(cols, ref="defaults", devs=devs)]
     res["paper_vs_defaults"] = devs
-    table = "The goals of experiments 2-5, defaults against the paper's rules alone:\n\n"
+    table = (f"The goals of experiments 2-5 at full size, {compare} clocks, defaults against the paper's rules "
+             "alone:\n\n")
     table += common.md_table(["measure", "defaults", "paper's rules"], rows)
     # 2. each addition alone, on the reduced sweeps
     quick = {"paper's rules": _run_quick(args, args.out / "paper", ["--controller", "paper"]),
              "defaults": _run_quick(args, args.out / "defaults", [])}
     for field in common.additions():
         quick[f"paper + {field}"] = _run_quick(args, args.out / field, ["--addition", field])
-        quick[f"defaults - {field}"] = _run_quick(args, args.out / f"without-{field}", ["--without", field])
+        if args.left_out:
+            quick[f"defaults - {field}"] = _run_quick(args, args.out / f"without-{field}", ["--without", field])
         print(f"controllers: {field} done", flush=True)
     res["additions"] = {k: {n: v for n, v in r.items()} for k, r in quick.items()}
     speeds = lambda name, key: " ".join(f"{float(v):.2f}" for v in sorted(
         (quick["defaults"].get(name) or {}).get(key, {}), key=float))
-    table += ("\n\nEach addition alone (paper + the field at its default) and left out (defaults - the field at "
-              "the paper's value), on the reduced "
+    what = ("alone (paper + the field at its default) and left out (defaults - the field at the paper's value)"
+            if args.left_out else "alone (paper + the field at its default)")
+    table += (f"\n\nEach addition {what}, at {args.timing} clocks on the reduced "
               f"sweeps: random starts regular within 5 steps at {speeds('starts', 'speeds')} m/s, held legs back "
               f"within 2 steps at {speeds('perturbation', 'by_speed')} m/s, the largest irregular ground, obstacle, "
               "one-sided obstacle and step passed from every start (mm), the tripod strength at the top speed, falls in the starts and "
@@ -154,7 +166,8 @@ def _effects(quick: dict, timing: str = "realistic") -> str:
         off = common._flat(fw.config("L1", "paper"))[field]
         rows.append([f"`{field}` ({' / '.join(f'{x:.4g}' for x in sorted(on))}; off {off:.4g})",
                      _changes(paper, quick[f"paper + {field}"]),
-                     _changes(defaults, quick[f"defaults - {field}"])])
+                     _changes(defaults, quick[f"defaults - {field}"]) if f"defaults - {field}" in quick
+                     else "not measured (--left-out)"])
     head = ("Measured by experiment 8 (`make experiments-controllers`, docs/experiments.md section 8) on the "
             f"reduced sweeps at the {timing} clocks: the measures that change when the addition is added to "
             "the paper's rules, and when it is taken out of the defaults (random starts regular within 5 "
