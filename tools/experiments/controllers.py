@@ -164,7 +164,7 @@ def _effects(quick: dict, timing: str = "realistic") -> str:
     for field in common.additions():
         on = {common._flat(fw.config(leg))[field] for leg in ("L1", "L2")}
         off = common._flat(fw.config("L1", "paper"))[field]
-        rows.append([f"`{field}` ({' / '.join(f'{x:.4g}' for x in sorted(on))}; off {off:.4g})",
+        rows.append([f"`{field}` ({' / '.join(f'{round(x, 4):g}' for x in sorted(on))}; off {round(off, 4):g})",
                      _changes(paper, quick[f"paper + {field}"]),
                      _changes(defaults, quick[f"defaults - {field}"]) if f"defaults - {field}" in quick
                      else "not measured (--left-out)"])
