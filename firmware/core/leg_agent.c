@@ -25,8 +25,9 @@
  * a return stroke that cannot end)
  *  - after blocked_swing_ms if the foot moves (a leg folded to its joint limit on top of an
  *    obstacle, where the body is too low, slides along it), or
- *  - whether it moves or not, once a neighbour must lift (its PEP at pep_min_x,
- *    coordination.c), but, like every return stroke, not before min_swing_ms.
+ *  - whether it moves or not, once a neighbour must lift (its PEP at its own limit, which
+ *    its frame says: HELD_BACK, coordination.c), but, like every return stroke, not before
+ *    min_swing_ms.
  * A foot that does not move at all (HELD_STILL: a leg held, Fig 7a) gives up only so: until
  * then the held leg keeps trying, so that its return stroke goes on inhibiting its
  * neighbours (rule 1) and it swings the moment it is let go, in its own place of the
@@ -41,10 +42,11 @@
  *   anchor_until_lift (below). With all off the AEP unit is the paper's: return stroke and
  *   ground contact over the AEP (or lowering from it).
  * Rule 1 one tick ahead (coordination.c): a leg whose PEP unit would fire in the tick in
- * which its caudal leg, or a contralateral partner further past its PEP, starts its return
- * stroke waits, at most r1_yield ticks in a row, so that a sender that stays behind its PEP without lifting (blocked, or its
- * own rule 1) delays it by at most one tick; from the next tick on the sender's swing
- * holds it through rule 1 itself (an addition to the paper).
+ * which its caudal leg, or a contralateral partner further along (a smaller gap foot_x - pep_x
+ * in the last tick than this leg's), starts its return stroke waits, at most r1_yield ticks
+ * in a row, so that a sender that stays behind its PEP without lifting (blocked, or its own
+ * rule 1) delays it by at most r1_yield ticks; once the sender is in the air its swing holds
+ * the leg through rule 1 itself (an addition to the paper).
  * Units: m, rad, m/s, ms; Q16.
  */
 #include "walknet/agent.h"
