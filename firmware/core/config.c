@@ -92,7 +92,8 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
      * a leg that waited one tick only then lifted with it (experiment 3). */
     c->r1_yield = 3;
     /* Peak about 0.5 L, the later Walknet's value; a front leg has no rostral neighbour
-     * whose rule 3 could help it back into its slot after a disturbance, so it gets more. */
+     * whose rule 3 could help it back into its slot after a disturbance, so it gets more (an
+     * addition: the paper gives no leg its own gain; wn_config_paper sets 1.0 for all). */
     c->r2_ipsi = seg == 0 ? WN_Q16_MILLI(1500) : WN_Q16_MILLI(1000);
     /* 0.4 and rule 3 between the middle legs too: with 0.25 and no middle-leg rule 3
      * (the public variants' choice) a same-x start at 0.16-0.18 m/s locked the front and
@@ -108,7 +109,8 @@ void wn_config_default(wn_config_t *cfg, wn_leg_id_t leg)
     c->r3_contra = WN_Q16_MILLI(30);
     c->r3_contra_start = WN_Q16_MILLI(500);
     c->r3_contra_v = WN_Q16_INT(2);
-    /* The NL characteristic's clip (Fig 5) is not given in the paper: clipped below 0 the ramp
+    /* An addition (0 in wn_config_paper). The NL characteristic's clip (Fig 5) is not given in
+     * the paper: clipped below 0 the ramp
      * continues below its threshold, so a partner early in its stance holds the PEP back; at
      * -0.5 (half of r3_contra), with r1_yield 3, no held leg of experiment 3 takes more than 2
      * steps to come back (-1: 1078 of 1080 holds; docs/experiments.md, experiment 3). */

@@ -15,8 +15,10 @@
  *                           f = (aep0 - foot_x) / L, from threshold th over r3_width,
  *                           clipped to [0, r3]. ipsi: th = start - log_v * log2(v/v_ref);
  *                           contra: th = start - r3_contra_v * v (linear in v), clipped to
- *                           [r3_contra_min * r3, r3]: below th it moves the PEP back (our
- *                           reading of the clipping function, which the paper leaves open)
+ *                           [r3_contra_min * r3, r3]: below th it moves the PEP back (an
+ *                           addition: the paper leaves the bounds of its clipping function
+ *                           open, and r3_contra_min = 0, the paper preset, is the plain
+ *                           reading: the ramp from 0 up)
  *   4 ipsi rostral:         AEP += min((r4_gain + r4_v * v) * (foot_x - mid), r4_max),
  *                           zero while the sender is lifted (clipped in the positive
  *                           range only, as the paper says)

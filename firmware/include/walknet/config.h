@@ -74,7 +74,8 @@ typedef struct {
                                 * sender that inhibits it is about to lift further past its
                                 * PEP than this leg is (an addition: the tie-breaker of
                                 * docs/firmware.md section 3), 0 = off */
-    wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1 */
+    wn_q16_t r2_ipsi;          /* gain on the rectified band-pass output of the caudal leg, 1
+                                * (1.5 at the front legs: an addition; 1.0 in the paper preset) */
     wn_q16_t r2_contra;        /* the same from the contralateral leg of the segment, 1 */
     wn_q16_t bp_tau_low_ms;    /* band-pass (Fig 6): low-pass time constant 1/x_L, ms (Q16) */
     wn_q16_t bp_tau_high_ms;   /* band-pass (Fig 6): high-pass time constant 1/x_H, ms (Q16) */
@@ -84,8 +85,9 @@ typedef struct {
     wn_q16_t r3_contra;        /* largest forward PEP shift from the contralateral leg, m */
     wn_q16_t r3_contra_start;  /* fraction of the contralateral stance travel where it starts */
     wn_q16_t r3_contra_v;      /* linear dependence of the contralateral rule 3 on v, 1/(m/s) */
-    wn_q16_t r3_contra_min;    /* lower clip of the contralateral NL ramp (<= 0: a sender early
-                                * in its stance moves the PEP back), in units of r3_contra, 1 */
+    wn_q16_t r3_contra_min;    /* lower clip of the contralateral NL ramp (< 0: a sender early
+                                * in its stance moves the PEP back, an addition; 0 = the ramp
+                                * from 0 up, the paper), in units of r3_contra, 1 */
     wn_q16_t r4_gain;          /* AEP follows the rostral foot: gain on its offset, 1 */
     wn_q16_t r4_v;             /* the rule 4 gain grows linearly with v (LC of Fig 5), s/m */
     wn_q16_t r4_max;           /* clip of the positive AEP shift, m */
