@@ -53,23 +53,13 @@ def _run_quick(args, out: Path, extra: list[str]) -> dict:
 
 
 def _summary(r: dict) -> list[str]:
-    """One row of the additions table: starts, held legs, ground, tripod strength."""
-    st, pe, gr, gs = (r.get(n) for n in ("starts", "perturbation", "ground", "gait_speed"))
-    starts = "-" if not st else " ".join(
-        f"{d['regular_within_5_without_fall']}/{d['starts']}" for _, d in sorted(st["speeds"].items(), key=lambda x: float(x[0])))
-    held = "-" if not pe else " ".join(
-        f"{d['within_goal']}/{d['runs']}" for _, d in sorted(pe["by_speed"].items(), key=lambda x: float(x[0])))
-    ground = "-" if not gr else ", ".join(
-        f"{k.replace('_height_m', '').replace('_amplitude_m', '').replace('_', ' ')} "
-        f"{common.fmt(None if d['largest_passed_m'] is None else 1000 * d['largest_passed_m'], '{:.0f}')}"
-        for k, d in sorted(gr["kinds"].items()))
-    falls = sum(int(d.get("falls") or 0) for part in (st and st["speeds"], pe and pe["by_speed"]) if part
-                for d in part.values())
-    tripod = "-"
-    if gs:
-        top = max(gs["speeds"], key=float)
-        tripod = common.fmt(gs["speeds"][top]["tripod_coordination_strength"]["mean"], "{:.2f}")
-    return [starts, held, ground, tripod, str(falls)]
+    """One row of the additions table (the measures of _measures, grouped): starts, held legs,
+    ground, tripod strength, falls."""
+    m = _measures(r)
+    group = lambda prefix: " ".join(v for k, v in m.items() if k.startswith(prefix)) or "-"
+    ground = ", ".join(f"{k} {v.replace(' mm', '')}" for k, v in m.items()
+                       if not k.startswith(("starts", "holds", "tripod", "falls"))) or "-"
+    return [group("starts"), group("holds"), ground, m.get("tripod", "-"), m["falls"]]
 
 
 def main() -> int:
