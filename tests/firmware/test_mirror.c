@@ -1,9 +1,9 @@
 /*
  * test_mirror.c - no rule decides by a leg's side: a walk and its mirror image are mirrored.
  *
- * Six agents on the ideal kinematic plant of test_walk_kinematic.c (joint angles = the last
- * joint targets, ground contact at or below -stance_height + 0.5 mm, every leg hearing the
- * others' states of the last tick). Run A starts from x[L1..R3], run B from the same stand
+ * Six agents on the ideal kinematic plant (ideal_plant.h: joint angles = the last joint
+ * targets, ground contact at or below -stance_height + 0.5 mm, every leg hearing the others'
+ * states of the last tick). Run A starts from x[L1..R3], run B from the same stand
  * with left and right swapped. The plant and the bus are exactly symmetric, so every tick of
  * B must be A with the sides swapped: the state (swing), the PEP and the joint targets of
  * L_i in A equal those of R_i in B, bit for bit. The starts include near ties, where two
@@ -23,8 +23,8 @@
 #include <cmocka.h>
 
 #include "walknet/agent.h"
+#include "ideal_plant.h"
 
-#define TICK_MS 10
 #define TICKS 1500 /* 15 s */
 
 typedef struct {
@@ -34,24 +34,12 @@ typedef struct {
     int steps[WN_LEG_COUNT];
 } walk_t;
 
-static void posture_at(const wn_config_t *cfg, wn_q16_t x, wn_q16_t z, wn_q16_t q[WN_JOINTS])
-{
-    wn_mmc_t m;
-    wn_vec2_t t;
-    t.x = x;
-    t.z = z;
-    wn_mmc_init(&m, &cfg->geometry, cfg->geometry.q_rest);
-    (void)wn_mmc_inverse(&m, &cfg->geometry, t, 200, 1, q);
-}
-
 static void walk(int paper, int speed_mm_s, const wn_q16_t x[WN_LEG_COUNT], walk_t *w)
 {
-    static wn_agent_t ag[WN_LEG_COUNT];
+    static ideal_plant_t plant;
     wn_config_t cfg[WN_LEG_COUNT];
-    wn_q16_t q[WN_LEG_COUNT][WN_JOINTS];
-    wn_leg_state_t prev[WN_LEG_COUNT];
     wn_body_command_t cmd;
-    int i, j, k, have_prev = 0, last[WN_LEG_COUNT] = {0};
+    int i, k, last[WN_LEG_COUNT] = {0};
     memset(w, 0, sizeof(*w));
     cmd.walk = 1;
     cmd.speed = WN_Q16_MILLI(speed_mm_s);
@@ -61,37 +49,18 @@ static void walk(int paper, int speed_mm_s, const wn_q16_t x[WN_LEG_COUNT], walk
         } else {
             wn_config_default(&cfg[i], (wn_leg_id_t)i);
         }
-        wn_agent_init(&ag[i], &cfg[i]);
-        posture_at(&cfg[i], x[i], -cfg[i].movement.stance_height, q[i]);
     }
+    ideal_plant_init(&plant, cfg, x);
     for (k = 0; k < TICKS; k++) {
         wn_agent_output_t out[WN_LEG_COUNT];
+        ideal_plant_tick(&plant, &cmd, out);
         for (i = 0; i < WN_LEG_COUNT; i++) {
-            wn_sensors_t s;
-            wn_neighbour_table_t nb;
-            const wn_vec2_t foot = wn_dk_foot(&cfg[i].geometry, q[i]);
-            memset(&nb, 0, sizeof(nb));
-            for (j = 0; j < WN_LEG_COUNT; j++) {
-                if (j != i && have_prev) {
-                    nb.leg[j].state = prev[j];
-                    nb.leg[j].valid = 1;
-                    nb.leg[j].age_ms = TICK_MS;
-                }
-            }
-            memcpy(s.joint_angle, q[i], sizeof(s.joint_angle));
-            s.ground_contact = foot.z <= -cfg[i].movement.stance_height + WN_Q16_MILLI(1) / 2;
-            wn_agent_step(&ag[i], (wn_ms_t)(k * TICK_MS), &s, &cmd, &nb, &out[i]);
-        }
-        for (i = 0; i < WN_LEG_COUNT; i++) {
-            memcpy(q[i], out[i].joint_target, sizeof(q[i]));
-            prev[i] = out[i].own;
             w->swing[k][i] = out[i].own.swing;
             w->pep[k][i] = out[i].own.pep_x;
             memcpy(w->jt[k][i], out[i].joint_target, sizeof(w->jt[k][i]));
             w->steps[i] += last[i] && !out[i].own.swing;
             last[i] = out[i].own.swing;
         }
-        have_prev = 1;
     }
 }
 

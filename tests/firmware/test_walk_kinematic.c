@@ -26,11 +26,12 @@
 #include <cmocka.h>
 
 #include "walknet/agent.h"
+#include "ideal_plant.h"
 
 enum { C_TRIPOD, C_TETRAPOD, C_WAVE, C_ALL_DOWN, C_OTHER, C_N };
 static const char *const class_name[C_N] = {"tripod", "tetrapod", "wave", "all_down", "other"};
 
-#define TICK_MS 10
+#define TICK_MS IDEAL_PLANT_TICK_MS
 #define SIM_S 40
 #define SETTLE_STEPS 5 /* steps of every leg before the gait is measured */
 #define MAX_EVENTS 512
@@ -75,26 +76,12 @@ static int classify(const int sw[WN_LEG_COUNT])
     return C_OTHER;
 }
 
-static void posture_at(const wn_config_t *cfg, double x, double z, wn_q16_t q[WN_JOINTS])
-{
-    /* Start posture from the firmware's own MMC net: relax from q_rest to (x, z). */
-    wn_mmc_t m;
-    wn_vec2_t t;
-    t.x = (wn_q16_t)lround(x * 65536.0);
-    t.z = (wn_q16_t)lround(z * 65536.0);
-    wn_mmc_init(&m, &cfg->geometry, cfg->geometry.q_rest);
-    (void)wn_mmc_inverse(&m, &cfg->geometry, t, 200, 1, q);
-}
-
-static double q2d(wn_q16_t v) { return (double)v / 65536.0; }
-
 static void simulate(double v, const double start_x[WN_LEG_COUNT], result_t *r)
 {
-    static wn_agent_t ag[WN_LEG_COUNT];
+    static ideal_plant_t plant;
     wn_config_t cfg[WN_LEG_COUNT];
-    wn_q16_t q[WN_LEG_COUNT][WN_JOINTS];
-    wn_leg_state_t prev[WN_LEG_COUNT];
-    int have_prev = 0, last_sw[WN_LEG_COUNT] = {0};
+    wn_q16_t x0[WN_LEG_COUNT];
+    int last_sw[WN_LEG_COUNT] = {0};
     int lo_n[WN_LEG_COUNT] = {0}, td_n[WN_LEG_COUNT] = {0};
     static int lo[WN_LEG_COUNT][MAX_EVENTS], td[WN_LEG_COUNT][MAX_EVENTS];
     long cls[C_N] = {0}, settled_ticks = 0;
@@ -112,31 +99,14 @@ static void simulate(double v, const double start_x[WN_LEG_COUNT], result_t *r)
     cmd.speed = (wn_q16_t)lround(v * 65536.0);
     for (i = 0; i < WN_LEG_COUNT; i++) {
         wn_config_default(&cfg[i], (wn_leg_id_t)i);
-        wn_agent_init(&ag[i], &cfg[i]);
-        posture_at(&cfg[i], start_x[i], -q2d(cfg[i].movement.stance_height), q[i]);
+        x0[i] = (wn_q16_t)lround(start_x[i] * 65536.0);
     }
+    ideal_plant_init(&plant, cfg, x0);
     for (k = 0; k < ticks; k++) {
         wn_agent_output_t out[WN_LEG_COUNT];
         int sw[WN_LEG_COUNT], down = 0;
+        ideal_plant_tick(&plant, &cmd, out);
         for (i = 0; i < WN_LEG_COUNT; i++) {
-            wn_sensors_t s;
-            wn_neighbour_table_t nb;
-            wn_vec2_t foot = wn_dk_foot(&cfg[i].geometry, q[i]);
-            memset(&nb, 0, sizeof(nb));
-            for (j = 0; j < WN_LEG_COUNT; j++) {
-                if (j != i && have_prev) {
-                    nb.leg[j].state = prev[j];
-                    nb.leg[j].valid = 1;
-                    nb.leg[j].age_ms = TICK_MS;
-                }
-            }
-            memcpy(s.joint_angle, q[i], sizeof(s.joint_angle));
-            s.ground_contact = foot.z <= -cfg[i].movement.stance_height + WN_Q16_MILLI(1) / 2;
-            wn_agent_step(&ag[i], (wn_ms_t)(k * TICK_MS), &s, &cmd, &nb, &out[i]);
-        }
-        for (i = 0; i < WN_LEG_COUNT; i++) {
-            memcpy(q[i], out[i].joint_target, sizeof(q[i]));
-            prev[i] = out[i].own;
             sw[i] = out[i].own.swing;
             down += !sw[i];
             if (sw[i] && !last_sw[i] && lo_n[i] < MAX_EVENTS) {
@@ -147,7 +117,6 @@ static void simulate(double v, const double start_x[WN_LEG_COUNT], result_t *r)
             }
             last_sw[i] = sw[i];
         }
-        have_prev = 1;
         if (settle_tick < 0) {
             int all = 1;
             for (i = 0; i < WN_LEG_COUNT; i++) {
