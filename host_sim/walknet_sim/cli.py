@@ -231,6 +231,10 @@ def format_summary(s: dict) -> str:
         + (f" (the feet met ground up to {s['touchdown_ground_max_m']:.3f} m)"
            if s.get("terrain") != "flat" and s.get("touchdown_ground_max_m") is not None else "")
         + f", start {s.get('start')}",
+        ("controller: the paper's rules alone (preset paper)" if s.get("controller") == "paper" else
+         "controller: the defaults (the paper's plus the additions of docs/firmware.md section 3)")
+        + (f", {s['controller_fields']} field(s) of the [controller] table set over it"
+           if s.get("controller_fields") else ""),
         ("standing (walk = false: BODY_COMMAND WALK=0)" if s.get("walk") is False else
          f"speed command {s['speed_command_mps']:.3f} m/s (supported {s['speed_range_mps'][0]:.2f}"
          f"..{s['speed_range_mps'][1]:.2f})")

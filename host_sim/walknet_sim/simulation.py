@@ -587,7 +587,10 @@ class Run:
             "speed_command_mps": sc.speed_mps,
             "speed_range_mps": [round(v, 6) for v in self.fw.speed_range()],
             "terrain": sc.terrain.kind,
-            "start": sc.start.mode,
+            "start": sc.start.mode + (" (mirrored)" if sc.start.mirror else ""),
+            # the [controller] preset, and how many of its fields the scenario set over it
+            "controller": controller.preset_of(sc.controller),
+            "controller_fields": sum(1 for k in controller.flatten(sc.controller) if k != "preset"),
             "body_distance_m": m.get("body_distance_m"),
             "mean_body_speed_mps": m.get("mean_body_speed_mps"),
             "falls": rep["falls"],
