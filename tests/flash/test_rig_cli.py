@@ -33,11 +33,11 @@ def _flash(*args, env, timeout=60):
                           text=True, timeout=timeout)
 
 
-def _start_rig(tmp_path, env, *extra):
+def _start_rig(tmp_path, env, *extra, preexec_fn=None):
     out = tmp_path / "rig.out"
     p = subprocess.Popen([sys.executable, "-m", "walknet_sim.flash.cli", "rig", "--channel", GROUP,
                           "--dir", str(tmp_path / "rig"), *extra], env=env, stdout=out.open("w"),
-                         stderr=subprocess.STDOUT, text=True)
+                         stderr=subprocess.STDOUT, text=True, preexec_fn=preexec_fn)
     deadline = time.monotonic() + 60
     while "From another shell" not in out.read_text():
         if p.poll() is not None or time.monotonic() > deadline:
@@ -71,6 +71,14 @@ def test_rig_answers_info_and_write_from_other_processes(tmp_path, udp_env):
     finally:
         if p.poll() is None:
             _stop(p, out)
+
+
+def test_a_rig_started_in_the_background_stops_on_sigint(tmp_path, udp_env):
+    """A shell without job control (nohup ... &, a CI runner) starts its background jobs with
+    SIGINT ignored, and Python then leaves it ignored: the rig sets its own handler, so that
+    `kill -INT` stops it as Ctrl-C does (before, it ran on and the stop above timed out)."""
+    p, out = _start_rig(tmp_path, udp_env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    _stop(p, out)
 
 
 def test_info_on_an_empty_bus_says_absent(udp_env):

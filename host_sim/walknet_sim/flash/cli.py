@@ -129,7 +129,11 @@ def cmd_rig(a) -> int:
 
         def _term(*_):  # kill (SIGTERM) stops the rig as Ctrl-C does: flash files removed
             raise KeyboardInterrupt
+        # SIGINT too, explicitly: a rig started in the background by a shell without job control
+        # (nohup ... &, a CI runner) inherits SIGINT ignored, and `kill -INT` must stop it all the
+        # same, as it stops walknet-sim (errors.py)
         signal.signal(signal.SIGTERM, _term)
+        signal.signal(signal.SIGINT, _term)
         try:
             _serve(rig, what, bus_args, info_extra, sample, margin, a.duration)
         except RuntimeError as e:  # the rig's pump failed (HostRig.stop says why)
