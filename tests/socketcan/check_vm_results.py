@@ -358,15 +358,22 @@ def test_sniff_decoded_the_live_traffic(frames, db):
     # both listeners were stopped once they had what the kernel handed their sockets
     walk = load("walk.json")
     assert walk["delivered_per_listener"] == len(frames), walk["listener_lines"]
-    # The same frames, each decoded as the DBC says. Matched by kernel timestamp (the two print
-    # it rounded differently: within 2 us) and text, not by position: with two CPUs the kernel
+    # The same frames, each decoded as the DBC says. Matched by text and kernel timestamp (the
+    # two print it rounded differently: within 2 us), not by position: with two CPUs the kernel
     # can hand two frames sent within microseconds on different CPUs to two sockets in
-    # different orders (measured: 4 of 2180 lines), which a real bus's wire would serialise.
-    logged = sorted((m.timestamp, format_frame(db, m)) for m in frames)
-    sniffed = sorted((float(ln[1:ln.index(")")]), ln.split(") ", 1)[1]) for ln in lines)
-    for (ts_a, (expect, ok)), (ts_b, text) in zip(logged, sniffed):
-        assert ok
-        assert abs(ts_a - ts_b) < 2e-6 and text == expect.split(") ", 1)[1], (expect, text)
+    # different orders (measured: 4 of 2180 lines), which a real bus's wire would serialise, and
+    # two frames can carry the same microsecond, so that a sort by time alone pairs them crosswise
+    # (a busy host: BODY_COMMAND and LEG_STATE_L3 at one stamp).
+    sniffed: dict[str, list[float]] = {}
+    for ln in lines:
+        sniffed.setdefault(ln.split(") ", 1)[1], []).append(float(ln[1:ln.index(")")]))
+    for m in frames:
+        expect, ok = format_frame(db, m)
+        assert ok, expect
+        stamps = sniffed.get(expect.split(") ", 1)[1], [])
+        near = [t for t in stamps if abs(t - m.timestamp) < 2e-6]
+        assert near, (expect, sorted(stamps, key=lambda t: abs(t - m.timestamp))[:1])
+        stamps.remove(near[0])
 
 
 # --- the project's SocketCAN pytest file, run inside the VM ---------------------------------
