@@ -25,14 +25,10 @@ ADDITIONS = ("movement.hurry_max", "movement.max_lead", "movement.min_swing_ms",
              "coordination.r1_yield", "coordination.r3_contra_min", "coordination.r2_ipsi")
 
 
-def _flat(d: dict) -> dict:
-    return controller.flatten(d)
-
-
 def test_the_preset_differs_from_the_defaults_in_the_additions_alone():
     fw = Firmware()
     for leg in LEGS:
-        d, p = _flat(fw.config(leg)), _flat(fw.config(leg, "paper"))
+        d, p = controller.flatten(fw.config(leg)), controller.flatten(fw.config(leg, "paper"))
         differ = {k for k in d if d[k] != p[k]}
         # r2_ipsi differs at the front legs only (1.5 there, 1.0 everywhere in the paper preset)
         want = set(ADDITIONS) - ({"coordination.r2_ipsi"} if leg[1] != "1" else set())
@@ -43,7 +39,7 @@ def test_paper_plus_every_addition_walks_as_the_defaults(tmp_path: Path):
     fw = Firmware()
     table: dict = {"preset": "paper"}
     for leg in LEGS:
-        d = _flat(fw.config(leg))
+        d = controller.flatten(fw.config(leg))
         leg_table = table.setdefault(leg, {})
         for key in ADDITIONS:
             group, name = key.split(".")

@@ -38,12 +38,13 @@ def additions() -> list[str]:
     """The additions to the paper: the fields of wn_config_t in which the defaults and the
     paper's preset differ (wn_config_default and wn_config_paper, firmware/core/config.c), for
     any leg. Read from the firmware, so that they are listed in config.c alone."""
+    from walknet_sim.controller import flatten
     from walknet_sim.firmware import LEGS, Firmware
 
     fw = Firmware()
     out = set()
     for leg in LEGS:
-        d, p = _flat(fw.config(leg)), _flat(fw.config(leg, "paper"))
+        d, p = flatten(fw.config(leg)), flatten(fw.config(leg, "paper"))
         out |= {k for k in d if d[k] != p[k]}
     return sorted(out)
 
@@ -51,22 +52,20 @@ def additions() -> list[str]:
 def addition_table(field: str, without: bool = False) -> dict:
     """A [controller] table: the paper's preset with `field` at each leg's default value, or
     (without) the defaults with `field` at the paper's value."""
+    import sys
+
+    from walknet_sim.controller import flatten
     from walknet_sim.firmware import LEGS, Firmware
 
-    if field not in additions():
-        raise SystemExit(f"{'--without' if without else '--addition'} {field}: not an addition "
-                         f"(known: {', '.join(additions())})")
+    if field not in additions():  # one line and exit 2, as for any other bad flag
+        print(f"{'--without' if without else '--addition'} {field}: not an addition "
+              f"(known: {', '.join(additions())})", file=sys.stderr)
+        sys.exit(2)
     fw = Firmware()
     group, name = field.split(".")
     if without:
-        return {leg: {group: {name: _flat(fw.config(leg, "paper"))[field]}} for leg in LEGS}
-    return {"preset": "paper", **{leg: {group: {name: _flat(fw.config(leg))[field]}} for leg in LEGS}}
-
-
-def _flat(d: dict) -> dict:
-    from walknet_sim.controller import flatten
-
-    return flatten(d)
+        return {leg: {group: {name: flatten(fw.config(leg, "paper"))[field]}} for leg in LEGS}
+    return {"preset": "paper", **{leg: {group: {name: flatten(fw.config(leg))[field]}} for leg in LEGS}}
 
 
 def timing_table(setting: str) -> dict:

@@ -146,14 +146,15 @@ def _changes(a: dict, b: dict) -> str:
 
 def _effects(quick: dict, timing: str = "realistic") -> str:
     """The table of docs/firmware.md section 3: what each addition changes on the reduced sweeps."""
+    from walknet_sim.controller import flatten
     from walknet_sim.firmware import Firmware
 
     fw = Firmware()
     paper, defaults = quick["paper's rules"], quick["defaults"]
     rows = []
     for field in common.additions():
-        on = {common._flat(fw.config(leg))[field] for leg in ("L1", "L2")}
-        off = common._flat(fw.config("L1", "paper"))[field]
+        on = {flatten(fw.config(leg))[field] for leg in ("L1", "L2")}
+        off = flatten(fw.config("L1", "paper"))[field]
         rows.append([f"`{field}` ({' / '.join(f'{round(x, 4):g}' for x in sorted(on))}; off {round(off, 4):g})",
                      _changes(paper, quick[f"paper + {field}"]),
                      _changes(defaults, quick[f"defaults - {field}"]) if f"defaults - {field}" in quick
